@@ -1,0 +1,30 @@
+"""masnet-mj: a multi-actuator-sensor network simulated in MuJoCo.
+
+Robots track leaking pollution sources with the discrete CVT of Algorithm 1 and share the
+workload with the consensus of Algorithm 2, guided by a field of static sensors.
+"""
+
+from masnet_mj.exceptions import MasnetError, OutputError, ScenarioError
+from masnet_mj.scenario import Scenario, load_scenario
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "MasnetError",
+    "OutputError",
+    "RunResult",
+    "Scenario",
+    "ScenarioError",
+    "Simulation",
+    "load_scenario",
+]
+
+
+def __getattr__(name: str) -> object:
+    # Simulation pulls in MuJoCo; import it only when asked, so that loading a scenario (and
+    # the plain-numpy algorithms) stays light.
+    if name in ("Simulation", "RunResult"):
+        from masnet_mj import simulation
+
+        return getattr(simulation, name)
+    raise AttributeError(f"module 'masnet_mj' has no attribute {name!r}")

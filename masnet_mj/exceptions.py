@@ -1,0 +1,28 @@
+"""Exceptions raised by masnet-mj. Everything derives from :class:`MasnetError`."""
+
+from __future__ import annotations
+
+
+class MasnetError(Exception):
+    """Base class of every error that masnet-mj raises on purpose."""
+
+
+class ScenarioError(MasnetError):
+    """A scenario file, or a ``--set`` override, is missing, malformed or invalid.
+
+    Args:
+        source: The file the value came from, or ``"--set"``.
+        key: Dotted path of the offending key (``"sensors.grid"``); empty for file-level errors.
+        reason: Why the value is rejected, in a few words.
+    """
+
+    def __init__(self, source: str, key: str, reason: str) -> None:
+        self.source = source
+        self.key = key
+        self.reason = reason
+        where = f"{source}: {key}" if key else source
+        super().__init__(f"{where}: {reason}")
+
+
+class OutputError(MasnetError):
+    """An output path (``--out``, ``--rrd``) cannot be written."""

@@ -1,0 +1,61 @@
+"""Where things start: sensor layouts and the robots' initial positions. Plain numpy."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from masnet_mj.exceptions import MasnetError
+
+
+def grid_sensors(nx: int, ny: int, size: float = 1.0) -> np.ndarray:
+    """A regular grid of sensors at the centres of nx x ny equal cells of the arena.
+
+    Returns:
+        Sensor positions, row-major (x varies fastest). Shape (nx * ny, 2) [m].
+    """
+    xs = (np.arange(nx) + 0.5) * (size / nx)
+    ys = (np.arange(ny) + 0.5) * (size / ny)
+    gx, gy = np.meshgrid(xs, ys)
+    return np.column_stack([gx.ravel(), gy.ravel()])
+
+
+def random_sensors(count: int, rng: np.random.Generator, size: float = 1.0) -> np.ndarray:
+    """A uniform random scatter of sensors over the arena.
+
+    Returns:
+        Sensor positions. Shape (count, 2) [m].
+    """
+    return rng.uniform(0.0, size, size=(count, 2))
+
+
+def random_start(
+    count: int,
+    low: tuple[float, float],
+    high: tuple[float, float],
+    min_separation: float,
+    rng: np.random.Generator,
+    max_tries: int = 100_000,
+) -> np.ndarray:
+    """Robots placed uniformly in a box, at least min_separation apart (rejection sampling).
+
+    Args:
+        count: Number of robots.
+        low: Lower corner of the box for the hull centres [m].
+        high: Upper corner [m].
+        min_separation: Smallest centre distance [m].
+        rng: Generator; the same seed gives the same start.
+
+    Returns:
+        Shape (count, 2) [m].
+    """
+    points: list[np.ndarray] = []
+    for _ in range(max_tries):
+        p = rng.uniform(low, high)
+        if all(np.hypot(*(p - q)) >= min_separation for q in points):
+            points.append(p)
+            if len(points) == count:
+                return np.array(points)
+    raise MasnetError(
+        f"could not place {count} robots {min_separation} m apart in the start box "
+        f"after {max_tries} tries"
+    )

@@ -1,0 +1,77 @@
+"""Exact Voronoi cells of the robots clipped to the square arena, and their neighbour pairs.
+
+Uses the mirror construction: reflecting the generators across the four walls makes the
+Voronoi cells of the original generators exactly their cells clipped to the square, with no
+polygon clipping. Plain numpy and scipy.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from scipy.spatial import QhullError, Voronoi
+
+# Ridges shorter than this [m] are a shared corner, not a shared boundary (four co-circular
+# generators), and do not make two cells neighbours.
+_MIN_RIDGE = 1e-9
+
+
+class BoundedVoronoi(NamedTuple):
+    """Voronoi cells inside the arena.
+
+    Attributes:
+        cells: One convex polygon per generator, counter-clockwise. Each shape (k, 2) [m].
+        neighbours: Index pairs (i < j) of cells that share a boundary segment. Shape (p, 2) int.
+    """
+
+    cells: list[np.ndarray]
+    neighbours: np.ndarray
+
+
+def bounded_voronoi(points: np.ndarray, size: float = 1.0) -> BoundedVoronoi:
+    """Voronoi cells of ``points`` clipped to the square (0, size)^2.
+
+    Args:
+        points: Generators, strictly inside the square and pairwise distinct. Shape (n, 2) [m].
+        size: Side of the square [m].
+
+    Returns:
+        The clipped cells and the neighbour pairs.
+    """
+    points = np.asarray(points, dtype=float)
+    n = len(points)
+    if n == 1:
+        square = np.array([[0.0, 0.0], [size, 0.0], [size, size], [0.0, size]])
+        return BoundedVoronoi(cells=[square], neighbours=np.zeros((0, 2), dtype=np.intp))
+    x, y = points[:, 0], points[:, 1]
+    mirrored = np.concatenate(
+        [
+            points,
+            np.column_stack([-x, y]),
+            np.column_stack([2 * size - x, y]),
+            np.column_stack([x, -y]),
+            np.column_stack([x, 2 * size - y]),
+        ]
+    )
+    try:
+        vor = Voronoi(mirrored)
+    except QhullError as exc:
+        raise ValueError(f"Voronoi diagram failed (coincident generators?): {exc}") from None
+    cells = []
+    for i in range(n):
+        region = vor.regions[vor.point_region[i]]
+        poly = vor.vertices[region]
+        centre = poly.mean(axis=0)
+        order = np.argsort(np.arctan2(poly[:, 1] - centre[1], poly[:, 0] - centre[0]))
+        cells.append(np.clip(poly[order], 0.0, size))
+    ridges = vor.ridge_points
+    inside = (ridges[:, 0] < n) & (ridges[:, 1] < n)
+    pairs, vertex_ids = ridges[inside], np.asarray(vor.ridge_vertices, dtype=object)[inside]
+    keep = []
+    for verts in vertex_ids:
+        a, b = vor.vertices[verts[0]], vor.vertices[verts[1]]
+        keep.append(np.linalg.norm(a - b) > _MIN_RIDGE)
+    pairs = np.sort(pairs[np.array(keep, dtype=bool)], axis=1) if len(pairs) else pairs
+    order = np.lexsort((pairs[:, 1], pairs[:, 0])) if len(pairs) else []
+    return BoundedVoronoi(cells=cells, neighbours=np.asarray(pairs[order], dtype=np.intp))

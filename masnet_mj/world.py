@@ -1,0 +1,215 @@
+"""The MuJoCo world: the arena scene, N attached robots and one mocap marker per source.
+
+The only module that talks to MuJoCo. The scene is built with :class:`mujoco.MjSpec` by
+attaching copies of ``models/robot.xml`` to ``models/arena.xml`` (prefixes ``robot_00/``, ...),
+compiled once; ids and addresses are cached by name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from masnet_mj.exceptions import MasnetError
+
+
+def models_dir() -> Path:
+    """Folder of the MJCF files: shipped inside the wheel, or the checkout's ``models/``."""
+    packaged = Path(__file__).parent / "_models"
+    if packaged.is_dir():
+        return packaged
+    checkout = Path(__file__).resolve().parent.parent / "models"
+    if checkout.is_dir():
+        return checkout
+    raise MasnetError("MJCF models not found (neither masnet_mj/_models nor models/)")
+
+
+def robot_prefix(i: int) -> str:
+    """Name prefix of robot i in the scene: ``robot_00/``."""
+    return f"robot_{i:02d}/"
+
+
+def build_spec(
+    n_robots: int, n_sources: int, *, timestep: float, force_limit: float
+) -> mujoco.MjSpec:
+    """The scene spec: arena plus n_robots robots and n_sources mocap source markers.
+
+    Args:
+        n_robots: Number of robots to attach.
+        n_sources: Number of source markers (mocap bodies ``source_00``, ...).
+        timestep: Physics step [s].
+        force_limit: Motor ctrlrange, +-force_limit [N].
+    """
+    folder = models_dir()
+    spec = mujoco.MjSpec.from_file(str(folder / "arena.xml"))
+    spec.option.timestep = timestep
+    robot = mujoco.MjSpec.from_file(str(folder / "robot.xml"))
+    spec.copy_during_attach = True  # each attach takes its own copy of the robot
+    for actuator in robot.actuators:
+        actuator.ctrlrange = [-force_limit, force_limit]
+    for i in range(n_robots):
+        # Every robot is attached at the origin: its slide joints' qpos is then its world
+        # position, and the initial positions live in the "start" keyframe.
+        frame = spec.worldbody.add_frame(name=f"robot_{i:02d}_frame")
+        spec.attach(robot, prefix=robot_prefix(i), frame=frame)
+    for j in range(n_sources):
+        body = spec.worldbody.add_body(name=f"source_{j:02d}", mocap=True, pos=[0.5, 0.5, 0.03])
+        body.add_geom(
+            name=f"source_{j:02d}_marker",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[0.015, 0, 0],
+            rgba=[0.9, 0.2, 0.1, 0.9],
+            contype=0,
+            conaffinity=0,
+        )
+    return spec
+
+
+@dataclass
+class World:
+    """A compiled scene and its cached ids.
+
+    Attributes:
+        model: The compiled model.
+        data: Its data.
+        qpos_adr: qpos addresses of (slide_x, slide_y) per robot. Shape (n, 2) int.
+        dof_adr: qvel addresses per robot. Shape (n, 2) int.
+        actuator_ids: (force_x, force_y) actuator ids per robot. Shape (n, 2) int.
+        mocap_ids: Mocap index per source. Shape (s,) int.
+        hull_geom_ids: Collision geom id per robot. Shape (n,) int.
+        masses: Robot masses. Shape (n,) [kg].
+        hull_radius: Hull radius [m].
+        force_limit: Motor limit [N].
+        contact_count: Robot-robot contacts summed over every physics step so far.
+    """
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    qpos_adr: np.ndarray
+    dof_adr: np.ndarray
+    actuator_ids: np.ndarray
+    mocap_ids: np.ndarray
+    hull_geom_ids: np.ndarray
+    masses: np.ndarray
+    hull_radius: float
+    force_limit: float
+    contact_count: int = 0
+
+    @classmethod
+    def build(
+        cls,
+        robot_positions: np.ndarray,
+        source_positions: np.ndarray,
+        *,
+        timestep: float = 0.002,
+        force_limit: float = 0.2,
+    ) -> World:
+        """Compile the scene with robots and sources at rest at the given positions.
+
+        Args:
+            robot_positions: Shape (n, 2) [m].
+            source_positions: Shape (s, 2) [m].
+            timestep: Physics step [s].
+            force_limit: Motor limit [N].
+        """
+        n, s = len(robot_positions), len(source_positions)
+        spec = build_spec(n, s, timestep=timestep, force_limit=force_limit)
+        model = spec.compile()
+        name = mujoco.mj_name2id
+        obj = mujoco.mjtObj
+        joints = np.array(
+            [
+                [name(model, obj.mjOBJ_JOINT, f"{robot_prefix(i)}slide_{axis}") for axis in "xy"]
+                for i in range(n)
+            ]
+        )
+        actuators = np.array(
+            [
+                [name(model, obj.mjOBJ_ACTUATOR, f"{robot_prefix(i)}force_{axis}") for axis in "xy"]
+                for i in range(n)
+            ]
+        )
+        bodies = [name(model, obj.mjOBJ_BODY, f"{robot_prefix(i)}base") for i in range(n)]
+        hulls = np.array([name(model, obj.mjOBJ_GEOM, f"{robot_prefix(i)}hull") for i in range(n)])
+        mocap = np.array(
+            [model.body_mocapid[name(model, obj.mjOBJ_BODY, f"source_{j:02d}")] for j in range(s)],
+            dtype=int,
+        )
+        world = cls(
+            model=model,
+            data=mujoco.MjData(model),
+            qpos_adr=model.jnt_qposadr[joints],
+            dof_adr=model.jnt_dofadr[joints],
+            actuator_ids=actuators,
+            mocap_ids=mocap,
+            hull_geom_ids=hulls,
+            masses=model.body_subtreemass[bodies].copy(),
+            hull_radius=float(model.geom_size[hulls[0], 0]) if n else 0.0,
+            force_limit=force_limit,
+        )
+        world.reset(robot_positions, source_positions)
+        return world
+
+    @property
+    def n_robots(self) -> int:
+        return len(self.qpos_adr)
+
+    def reset(self, robot_positions: np.ndarray, source_positions: np.ndarray) -> None:
+        """Robots at rest at the given positions (zero velocity and acceleration)."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.contact_count = 0
+        self.data.qpos[self.qpos_adr] = robot_positions
+        self.set_sources(source_positions)
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return float(self.data.time)
+
+    def positions(self) -> np.ndarray:
+        """Robot positions. Shape (n, 2) [m]."""
+        return self.data.qpos[self.qpos_adr].copy()
+
+    def velocities(self) -> np.ndarray:
+        """Robot velocities. Shape (n, 2) [m/s]."""
+        return self.data.qvel[self.dof_adr].copy()
+
+    def set_sources(self, positions: np.ndarray) -> None:
+        """Move the source markers. Shape (s, 2) [m]."""
+        if len(self.mocap_ids):
+            self.data.mocap_pos[self.mocap_ids, :2] = positions
+
+    def step(self, force: np.ndarray, n_steps: int) -> None:
+        """Hold the motor forces for n_steps physics steps.
+
+        Args:
+            force: Shape (n, 2) [N]; MuJoCo clamps it to ctrlrange as well.
+            n_steps: Number of mj_step calls.
+        """
+        self.data.ctrl[self.actuator_ids] = force
+        for _ in range(n_steps):
+            mujoco.mj_step(self.model, self.data)
+            if self.data.ncon:
+                self.contact_count += self.robot_contacts()
+
+    def robot_contacts(self) -> int:
+        """Robot-robot contacts in the current state."""
+        ncon = self.data.ncon
+        if ncon == 0:
+            return 0
+        geoms = self.data.contact.geom[:ncon]
+        is_hull = np.isin(geoms, self.hull_geom_ids)
+        return int(np.count_nonzero(is_hull[:, 0] & is_hull[:, 1]))
+
+    def warnings(self) -> list[str]:
+        """MuJoCo warnings raised so far, as ``"NAME: count"``."""
+        out = []
+        for kind in range(int(mujoco.mjtWarning.mjNWARNING)):
+            count = int(self.data.warning[kind].number)
+            if count:
+                out.append(f"{mujoco.mjtWarning(kind).name}: {count}")
+        return out
