@@ -52,7 +52,8 @@ def saturate(force: np.ndarray, limit: float) -> np.ndarray:
     """
     peak = np.max(np.abs(force), axis=1, keepdims=True)
     scale = np.minimum(1.0, limit / np.maximum(peak, 1e-300))
-    return force * scale
+    # The clip only removes the last-bit rounding of the scaling: the result never exceeds limit.
+    return np.clip(force * scale, -limit, limit)
 
 
 def pd_force(

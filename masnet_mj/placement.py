@@ -34,28 +34,35 @@ def random_start(
     high: tuple[float, float],
     min_separation: float,
     rng: np.random.Generator,
-    max_tries: int = 100_000,
+    restarts: int = 200,
+    tries_per_robot: int = 2000,
 ) -> np.ndarray:
-    """Robots placed uniformly in a box, at least min_separation apart (rejection sampling).
+    """Robots placed uniformly in a box, at least min_separation apart.
+
+    Random sequential placement can jam before all robots fit; a jammed attempt starts over, so
+    a dense but feasible start still succeeds. The same rng state gives the same start.
 
     Args:
         count: Number of robots.
         low: Lower corner of the box for the hull centres [m].
         high: Upper corner [m].
         min_separation: Smallest centre distance [m].
-        rng: Generator; the same seed gives the same start.
+        rng: Generator.
 
     Returns:
         Shape (count, 2) [m].
     """
-    points: list[np.ndarray] = []
-    for _ in range(max_tries):
-        p = rng.uniform(low, high)
-        if all(np.hypot(*(p - q)) >= min_separation for q in points):
-            points.append(p)
-            if len(points) == count:
-                return np.array(points)
+    for _ in range(restarts):
+        points = np.empty((count, 2))
+        placed = 0
+        for _ in range(count * tries_per_robot):
+            p = rng.uniform(low, high)
+            if placed == 0 or np.min(np.hypot(*(points[:placed] - p).T)) >= min_separation:
+                points[placed] = p
+                placed += 1
+                if placed == count:
+                    return points
     raise MasnetError(
         f"could not place {count} robots {min_separation} m apart in the start box "
-        f"after {max_tries} tries"
+        f"after {restarts} attempts"
     )

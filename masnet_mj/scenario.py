@@ -105,7 +105,7 @@ class RobotConfig:
     start_box: tuple[Vec2, Vec2] = field(
         default=((0.0, 0.0), (0.2, 0.2)), metadata=_meta(in_arena=True)
     )
-    min_separation: float = field(default=0.05, metadata=_meta(positive=True, doc="[m]"))
+    min_separation: float = field(default=0.045, metadata=_meta(positive=True, doc="[m]"))
 
 
 @dataclass(frozen=True)
@@ -351,9 +351,8 @@ def _convert(value: Any, tp: Any, meta: Any, source: str, key: str) -> Any:
             ]
         result = tuple(items)
         if meta.get("in_arena") and len(args) == 2 and args[0] is float and args[1] is float:
-            for v in result:
-                if not 0.0 <= v <= ARENA_SIZE:
-                    fail(f"{v} is outside the arena [0, {ARENA_SIZE:g}]")
+            if not all(0.0 <= v <= ARENA_SIZE for v in result):
+                fail(f"({result[0]}, {result[1]}) is outside the arena [0, {ARENA_SIZE:g}]^2")
         return result
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
@@ -441,10 +440,11 @@ def _cross_check(s: Scenario, origin: typing.Callable[[str], str]) -> None:
         width, height = min(x1, hi) - max(x0, lo), min(y1, hi) - max(y0, lo)
         if width <= 0 or height <= 0:
             fail("robots.start_box", "leaves no room for a hull inside the arena")
-        # Rejection sampling needs room; a disc of diameter min_separation per robot is a
-        # generous estimate of what fits.
-        needed = s.robots.count * s.robots.min_separation**2
-        if needed > width * height:
+        # Random sequential placement jams near 55 % cover of discs of diameter
+        # min_separation over the box grown by half a disc each side; ask for at most 50 %.
+        d = s.robots.min_separation
+        fits = 0.5 * (width + d) * (height + d) / (math.pi * d * d / 4)
+        if s.robots.count > fits:
             fail(
                 "robots.min_separation",
                 f"{s.robots.count} robots {s.robots.min_separation} m apart do not fit in "

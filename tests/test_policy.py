@@ -1,0 +1,85 @@
+import numpy as np
+
+from masnet_mj.graph import adjacency
+from masnet_mj.policy import (
+    MODE_CVT,
+    MODE_ENCROACH,
+    consensus_targets,
+    cvt_targets,
+    encroach_threshold,
+)
+
+
+def test_cvt_targets_are_centroids():
+    c = np.random.default_rng(0).uniform(0, 1, (6, 2))
+    t = cvt_targets(c)
+    np.testing.assert_array_equal(t.positions, c)
+    assert np.all(t.modes == MODE_CVT)
+    np.testing.assert_array_equal(t.gains, 1.0)
+
+
+def test_encroach_threshold_is_eq9_clamped():
+    own = np.array([0.1, 0.1, 0.1, 0.0, 0.0, 0.2])
+    busiest = np.array([0.1, 0.15, 0.5, 0.3, 0.0, 0.2])
+    np.testing.assert_allclose(encroach_threshold(own, busiest), [0.0, 0.5, 1.0, 1.0, 0.0, 0.0])
+
+
+def _line():
+    robots = np.array([[0.1, 0.5], [0.3, 0.5], [0.5, 0.5], [0.7, 0.5]])
+    centroids = robots + 0.01
+    masses = np.array([0.05, 0.1, 0.3, 0.1])
+    links = np.array([[0, 1], [1, 2], [2, 3]])
+    return robots, centroids, masses, adjacency(4, links)
+
+
+def test_busiest_robot_never_encroaches():
+    robots, centroids, masses, adj = _line()
+    for seed in range(50):
+        t = consensus_targets(robots, centroids, masses, adj, np.random.default_rng(seed), 0.3)
+        assert t.modes[2] == MODE_CVT
+        np.testing.assert_array_equal(t.positions[2], centroids[2])
+
+
+def test_encroaching_robot_heads_to_busiest_neighbour_with_gentle_gain():
+    robots, centroids, masses, adj = _line()
+    seen = set()
+    for seed in range(200):
+        t = consensus_targets(robots, centroids, masses, adj, np.random.default_rng(seed), 0.3)
+        for i in np.flatnonzero(t.modes == MODE_ENCROACH):
+            seen.add(i)
+            m = {0: 1, 1: 2, 3: 2}[i]  # busiest in N_i (self included)
+            assert t.leaders[i] == m
+            np.testing.assert_array_equal(t.positions[i], robots[m])
+            assert t.gains[i] == 0.3
+    assert seen == {0, 1, 3}
+
+
+def test_encroach_frequency_matches_rho0():
+    # rho0 for robot 0 is |0.1 - 0.05| / 0.05 = 1 (clamped); robot 3: |0.3-0.1|/0.1 -> 1;
+    # use a milder case to check the probability itself.
+    robots = np.array([[0.2, 0.5], [0.6, 0.5]])
+    masses = np.array([0.1, 0.13])  # rho0 = 0.3 for robot 0
+    adj = adjacency(2, np.array([[0, 1]]))
+    rng = np.random.default_rng(11)
+    hits = sum(
+        consensus_targets(robots, robots, masses, adj, rng, 0.5).modes[0] == MODE_ENCROACH
+        for _ in range(4000)
+    )
+    assert abs(hits / 4000 - 0.3) < 0.03
+
+
+def test_idle_robot_always_encroaches_on_busy_neighbour():
+    robots = np.array([[0.2, 0.5], [0.6, 0.5]])
+    masses = np.array([0.0, 0.2])
+    adj = adjacency(2, np.array([[0, 1]]))
+    for seed in range(20):
+        t = consensus_targets(robots, robots, masses, adj, np.random.default_rng(seed), 0.3)
+        assert t.modes[0] == MODE_ENCROACH
+
+
+def test_equal_workloads_mean_pure_cvt():
+    robots = np.random.default_rng(2).uniform(0, 1, (5, 2))
+    masses = np.full(5, 0.1)
+    adj = np.ones((5, 5), dtype=bool)
+    t = consensus_targets(robots, robots + 0.01, masses, adj, np.random.default_rng(0), 0.3)
+    assert np.all(t.modes == MODE_CVT)

@@ -1,0 +1,69 @@
+"""Converged configurations of the paper scenarios (run once per session, see conftest)."""
+
+import numpy as np
+
+from masnet_mj.field import sensor_readings
+from masnet_mj.partition import partition
+
+
+def test_static_cvt_converges_to_centroids(paper_runs):
+    _, result = paper_runs["paper-static-cvt"]
+    assert result.summary()["mean_centroid_distance_final"] < 0.005
+    # and it got there from far away: the start is nowhere near a CVT
+    assert result.mean_centroid_distance[0] > 0.05
+
+
+def test_cvt_lowers_information_uncertainty(paper_runs):
+    _, result = paper_runs["paper-static-cvt"]
+    assert result.h1[-1] < 0.1 * result.h1[0]
+
+
+def test_consensus_h2_at_most_quarter_of_cvt(paper_runs):
+    cvt = paper_runs["paper-static-cvt"][1].summary()
+    consensus = paper_runs["paper-static-consensus"][1].summary()
+    assert consensus["seed"] == cvt["seed"]
+    assert consensus["h2_tail_mean"] <= 0.25 * cvt["h2_tail_mean"]
+
+
+def test_consensus_h2_falls(paper_runs):
+    _, result = paper_runs["paper-static-consensus"]
+    tail = result.h2[-len(result.h2) // 10 :]
+    assert tail.mean() < 0.01 * result.h2[0]
+
+
+def test_same_start_for_both_algorithms(paper_runs):
+    cvt_sim, _ = paper_runs["paper-static-cvt"]
+    consensus_sim, _ = paper_runs["paper-static-consensus"]
+    np.testing.assert_array_equal(cvt_sim.start, consensus_sim.start)
+    assert np.all((cvt_sim.start > 0.0) & (cvt_sim.start < 0.2))
+
+
+def test_workloads_sum_to_total_sensed_mass(paper_runs):
+    sim, result = paper_runs["paper-static-cvt"]
+    s = sim.scenario
+    readings = sensor_readings(
+        sim.sensors, np.array(s.sources.positions), sim.amplitudes, sim.decays, s.field.threshold
+    )
+    total = readings.sum() * sim.cell_area
+    np.testing.assert_allclose(result.workloads.sum(axis=1), total, rtol=1e-12)
+    # about the four plumes' integral, 4 * A * pi / k, less what the threshold and walls cut
+    assert 0.5 < total < 4 * 0.6 * np.pi / 10
+
+
+def test_final_centroids_lie_in_their_cells(paper_runs):
+    sim, result = paper_runs["paper-static-cvt"]
+    s = sim.scenario
+    readings = sensor_readings(
+        sim.sensors, np.array(s.sources.positions), sim.amplitudes, sim.decays, s.field.threshold
+    )
+    part = partition(sim.sensors, readings, result.positions_final, sim.cell_area)
+    for i in range(sim.n):
+        members = sim.sensors[part.assignment == i]
+        lo, hi = members.min(axis=0), members.max(axis=0)
+        assert np.all(part.centroids[i] >= lo) and np.all(part.centroids[i] <= hi)
+
+
+def test_robots_stay_in_arena(paper_runs):
+    for _, result in paper_runs.values():
+        assert np.all((result.positions_final > 0.0) & (result.positions_final < 1.0))
+        assert result.warnings == []

@@ -1,0 +1,55 @@
+import numpy as np
+
+from masnet_mj.partition import nearest_robot_brute_force
+from masnet_mj.placement import grid_sensors
+from masnet_mj.voronoi import bounded_voronoi
+
+
+def _area(poly):
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * (np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def _inside(poly, point):
+    # Convex, counter-clockwise: the point is left of every edge.
+    edges = np.roll(poly, -1, axis=0) - poly
+    rel = point - poly
+    return np.all(edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0] >= -1e-12)
+
+
+def test_cells_tile_the_arena_and_contain_their_generators():
+    pts = np.random.default_rng(4).uniform(0.05, 0.95, (12, 2))
+    vor = bounded_voronoi(pts)
+    areas = [_area(c) for c in vor.cells]
+    assert min(areas) > 0  # counter-clockwise
+    np.testing.assert_allclose(sum(areas), 1.0, atol=1e-12)
+    for p, cell in zip(pts, vor.cells, strict=True):
+        assert _inside(cell, p)
+        assert np.all((cell >= 0) & (cell <= 1))
+
+
+def test_cells_agree_with_nearest_robot_assignment():
+    pts = np.random.default_rng(5).uniform(0.05, 0.95, (8, 2))
+    vor = bounded_voronoi(pts)
+    sensors = grid_sensors(60, 60)
+    assign = nearest_robot_brute_force(sensors, pts)
+    for j in range(0, len(sensors), 7):
+        assert _inside(vor.cells[assign[j]], sensors[j])
+
+
+def test_neighbours_share_a_boundary():
+    # Four robots in a row: only consecutive cells touch.
+    pts = np.array([[0.1, 0.5], [0.35, 0.5], [0.6, 0.5], [0.85, 0.5]])
+    np.testing.assert_array_equal(bounded_voronoi(pts).neighbours, [[0, 1], [1, 2], [2, 3]])
+
+
+def test_corner_contact_is_not_a_neighbour():
+    # A 2x2 lattice: diagonal cells meet at a single point only.
+    pts = np.array([[0.25, 0.25], [0.75, 0.25], [0.25, 0.75], [0.75, 0.75]])
+    np.testing.assert_array_equal(bounded_voronoi(pts).neighbours, [[0, 1], [0, 2], [1, 3], [2, 3]])
+
+
+def test_single_generator_owns_the_square():
+    vor = bounded_voronoi(np.array([[0.3, 0.6]]))
+    np.testing.assert_allclose(_area(vor.cells[0]), 1.0)
+    assert len(vor.neighbours) == 0
