@@ -71,7 +71,7 @@ def metrics_csv(result: RunResult) -> str:
                 repr(float(result.mean_centroid_distance[k])),
             ]
             + [repr(float(w)) for w in result.workloads[k]]
-            + [repr(float(values[k])) for values in columns.values()]
+            + [repr(values[k].item()) for values in columns.values()]
         )
     return buffer.getvalue()
 

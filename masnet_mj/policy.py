@@ -6,7 +6,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-#: Robot modes, as recorded per tick.
+#: Robot modes, as recorded per tick (their sum is the number of robots encroaching).
 MODE_CVT = 0
 MODE_ENCROACH = 1
 

@@ -223,7 +223,7 @@ class Simulation:
         n_ticks = s.n_ticks
 
         rows_t, rows_h1, rows_h2, rows_d, rows_w = [], [], [], [], []
-        rows_pair, rows_contacts = [], []
+        rows_pair, rows_contacts, rows_encroaching = [], [], []
         solve_ms, failures = [], 0
         bar = _progress(n_ticks, s.name) if progress else None
         interrupted = False
@@ -240,6 +240,9 @@ class Simulation:
                 rows_w.append(state.partition.masses)
                 rows_pair.append(state.min_pair_distance)
                 rows_contacts.append(state.robot_contacts)
+                rows_encroaching.append(
+                    0 if state.targets is None else int(np.sum(state.targets.modes))
+                )
                 for observe in observers:
                     observe(state)
                 if final:
@@ -273,6 +276,7 @@ class Simulation:
             rows_t, rows_h1, rows_h2 = [state.time], [state.h1], [state.h2]
             rows_d, rows_w = [state.mean_centroid_distance], [state.partition.masses]
             rows_pair, rows_contacts = [state.min_pair_distance], [state.robot_contacts]
+            rows_encroaching = [0]
         pair = np.array(rows_pair)
         return RunResult(
             scenario=s,
@@ -293,7 +297,11 @@ class Simulation:
                 "safety_solve_ms_mean": float(np.mean(solve_ms)) if solve_ms else 0.0,
                 "safety_failures": failures,
             },
-            series={"min_pair_distance": pair, "robot_contacts": np.array(rows_contacts)},
+            series={
+                "min_pair_distance": pair,
+                "robot_contacts": np.array(rows_contacts),
+                "encroaching": np.array(rows_encroaching),
+            },
         )
 
     def _tick(

@@ -48,6 +48,10 @@ def test_run_writes_summary_and_metrics(tmp_path, scenario_dir, capsys):
     assert len(rows) == 101  # one per 50 Hz tick plus the final state
     assert list(rows[0])[:5] == ["t", "h1", "h2", "mean_centroid_distance", "workload_00"]
     assert "workload_11" in rows[0]
+    assert list(rows[0])[-3:] == ["min_pair_distance", "robot_contacts", "encroaching"]
+    assert any(int(r["encroaching"]) > 0 for r in rows)  # Algorithm 2 does encroach
+    assert all(0 <= int(r["encroaching"]) <= 12 for r in rows)
+    assert int(rows[-1]["robot_contacts"]) == summary["robot_contacts"]
     assert float(rows[-1]["h2"]) == summary["h2_final"]
     assert sum(float(rows[-1][f"workload_{i:02d}"]) for i in range(12)) == pytest.approx(
         sum(summary["workloads_final"])
