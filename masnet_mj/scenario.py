@@ -316,8 +316,8 @@ def scenario_from_dict(
 def _type_name(tp: Any) -> str:
     origin = typing.get_origin(tp)
     if origin in (Union, types.UnionType):
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
-        return _type_name(args[0])
+        members = [a for a in typing.get_args(tp) if a is not type(None)]
+        return _type_name(members[0])
     if origin is tuple:
         args = typing.get_args(tp)
         if len(args) == 2 and args[1] is Ellipsis:
@@ -332,8 +332,8 @@ def _convert(value: Any, tp: Any, meta: Any, source: str, key: str) -> Any:
 
     origin = typing.get_origin(tp)
     if origin in (Union, types.UnionType):
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
-        return _convert(value, args[0], meta, source, key)
+        members = [a for a in typing.get_args(tp) if a is not type(None)]
+        return _convert(value, members[0], meta, source, key)
     if origin is tuple:
         args = typing.get_args(tp)
         if not isinstance(value, list):

@@ -66,12 +66,10 @@ def bounded_voronoi(points: np.ndarray, size: float = 1.0) -> BoundedVoronoi:
         order = np.argsort(np.arctan2(poly[:, 1] - centre[1], poly[:, 0] - centre[0]))
         cells.append(np.clip(poly[order], 0.0, size))
     ridges = vor.ridge_points
-    inside = (ridges[:, 0] < n) & (ridges[:, 1] < n)
-    pairs, vertex_ids = ridges[inside], np.asarray(vor.ridge_vertices, dtype=object)[inside]
-    keep = []
-    for verts in vertex_ids:
-        a, b = vor.vertices[verts[0]], vor.vertices[verts[1]]
-        keep.append(np.linalg.norm(a - b) > _MIN_RIDGE)
-    pairs = np.sort(pairs[np.array(keep, dtype=bool)], axis=1) if len(pairs) else pairs
-    order = np.lexsort((pairs[:, 1], pairs[:, 0])) if len(pairs) else []
-    return BoundedVoronoi(cells=cells, neighbours=np.asarray(pairs[order], dtype=np.intp))
+    inside = np.flatnonzero((ridges[:, 0] < n) & (ridges[:, 1] < n))
+    # Ridges between two original generators are bounded: both vertex ids are valid.
+    ends = np.array([vor.ridge_vertices[k] for k in inside], dtype=np.intp).reshape(-1, 2)
+    length = np.linalg.norm(vor.vertices[ends[:, 0]] - vor.vertices[ends[:, 1]], axis=1)
+    pairs = np.sort(ridges[inside][length > _MIN_RIDGE], axis=1)
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return BoundedVoronoi(cells=cells, neighbours=pairs[order].astype(np.intp))
