@@ -31,7 +31,7 @@ ALGORITHMS = ("cvt", "consensus")
 SENSOR_LAYOUTS = ("grid", "random")
 SOURCE_MOTIONS = ("static", "drift", "evasive")
 GRAPHS = ("ba", "complete")
-SAFETY_MODES = ("none",)
+SAFETY_MODES = ("none", "mink")
 
 PAPER_SOURCES = ((0.3, 0.3), (0.3, 0.7), (0.7, 0.3), (0.7, 0.7))
 
@@ -140,6 +140,8 @@ class SafetyConfig:
     """Reference shaping between the policy and the PD law."""
 
     mode: str = field(default="none", metadata=_meta(choices=SAFETY_MODES))
+    max_speed: float = field(default=0.1, metadata=_meta(positive=True, doc="[m/s] per axis"))
+    min_distance: float = field(default=0.005, metadata=_meta(nonneg=True, doc="[m]"))
 
 
 @dataclass(frozen=True)
@@ -467,6 +469,9 @@ def _cross_check(s: Scenario, origin: typing.Callable[[str], str]) -> None:
             fail("policy.ba_edges", "must be at most 3 (the seed graph has 3 nodes)")
         if s.robots.count < 4:
             fail("robots.count", "the Barabasi-Albert graph needs at least 4 robots")
+    if s.safety.mode == "mink" and s.control.kd <= 0:
+        # The PD law follows mink's reference velocity through kd; with kd = 0 nothing brakes.
+        fail("control.kd", "must be positive with safety.mode = 'mink'")
     if s.sources.margin * 2 >= ARENA_SIZE:
         fail("sources.margin", "leaves no room for the sources")
     if s.sources.motion != "static":

@@ -18,11 +18,11 @@ import numpy as np
 from masnet_mj import control, graph, metrics, placement, policy
 from masnet_mj.field import sensor_readings
 from masnet_mj.partition import Partition, partition
-from masnet_mj.safety import PassThrough, Reference, ReferenceFilter
+from masnet_mj.safety import MinkSafety, PassThrough, Reference, ReferenceFilter
 from masnet_mj.scenario import ARENA_SIZE, ROBOT_RADIUS, Scenario
 from masnet_mj.sources import SourceMotion, make_source_motion
 from masnet_mj.voronoi import bounded_voronoi
-from masnet_mj.world import World
+from masnet_mj.world import World, robot_prefix
 
 # Independent random streams, one per concern, all derived from the scenario seed: changing
 # one concern's use of randomness never shifts another's draws.
@@ -361,6 +361,19 @@ def make_reference_filter(scenario: Scenario, world: World) -> ReferenceFilter:
     """The scenario's safety layer (``safety.mode``)."""
     if scenario.safety.mode == "none":
         return PassThrough()
+    if scenario.safety.mode == "mink":
+        return MinkSafety(
+            world.model,
+            world.qpos_adr,
+            world.dof_adr,
+            [f"{robot_prefix(i)}center" for i in range(world.n_robots)],
+            world.hull_geom_ids,
+            control_period=1.0 / scenario.control.rate,
+            max_speed=scenario.safety.max_speed,
+            min_distance=scenario.safety.min_distance,
+            kp=scenario.control.kp,
+            kd=scenario.control.kd,
+        )
     raise ValueError(f"unknown safety mode {scenario.safety.mode!r}")  # pragma: no cover
 
 
