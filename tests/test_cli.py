@@ -67,7 +67,8 @@ def test_same_seed_same_summary(tmp_path, scenario_dir, capsys):
         args = ["run", scenario_dir / "paper-dynamic-consensus.toml", "--out", out]
         assert _run([*args, "--duration", "3", "--seed", seed], capsys)[0] == 0
         doc = json.loads((out / "summary.json").read_text())
-        doc.pop("wall_time_s")
+        for wall_clock in ("wall_time_s", "safety_solve_ms_mean"):
+            doc.pop(wall_clock)
         docs.append(doc)
     assert docs[0] == docs[1]
     assert docs[0]["positions_final"] != docs[2]["positions_final"]
