@@ -97,6 +97,11 @@ def _print_summary(summary: dict[str, Any], out_dir: Path) -> None:
         f"  H2 final {summary['h2_final']:.3e}  tail mean {summary['h2_tail_mean']:.3e}\n"
         f"  mean distance to centroid {summary['mean_centroid_distance_final']:.5f} m"
     )
+    print(
+        f"  robot-robot contacts {summary['robot_contacts']}, smallest centre distance "
+        f"{summary['min_pair_distance']:.4f} m (safety: {summary['safety']}, "
+        f"{summary['safety_failures']} failed solves)"
+    )
     for warning in summary["mujoco_warnings"]:
         print(f"  MuJoCo warning: {warning}")
     print(f"  wrote {out_dir / 'summary.json'} and {out_dir / 'metrics.csv'}")

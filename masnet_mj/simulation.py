@@ -1,6 +1,7 @@
 """The control loop: one straight pass per tick.
 
-    sources move -> sensors read -> partition -> policy -> PD force -> mj_step x substeps
+    sensors read -> partition -> policy -> safety (reference) -> PD force -> mj_step x substeps
+    -> sources move
 
 The loop imports the parts; the parts never import the loop. Observers (the recorder) receive
 a :class:`TickState` per tick and never change the run.
