@@ -129,9 +129,9 @@ class PolicyConfig:
     """Target selection: Algorithm 1 (``cvt``) or Algorithm 2 (``consensus``)."""
 
     algorithm: str = field(default="cvt", metadata=_meta(choices=ALGORITHMS))
-    encroach_gain: float = field(default=0.6, metadata=_meta(positive=True, unit=True))
+    encroach_gain: float = field(default=0.8, metadata=_meta(positive=True, unit=True))
     graph: str = field(default="ba", metadata=_meta(choices=GRAPHS))
-    ba_edges: int = field(default=1, metadata=_meta(positive=True))
+    ba_edges: int = field(default=2, metadata=_meta(positive=True))
     graph_seed: int | None = field(default=None, metadata=_meta(nonneg=True))
 
 
