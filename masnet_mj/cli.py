@@ -2,12 +2,14 @@
 
 Exit status: 0 on success, 2 on bad input (one line on stderr naming the file or ``--set``,
 the key and the reason), 130 when interrupted with Ctrl-C (the files of what ran are still
-written, marked as interrupted).
+written, marked as interrupted; so is a ``--rrd`` recording, which stays loadable).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -43,11 +45,31 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", type=Path, help="scenario TOML file")
     run.add_argument("--out", type=Path, help="output folder (default: out/<scenario name>)")
     scenario_options(run)
+    recording = run.add_argument_group("recording (Rerun)")
+    recording.add_argument("--rrd", type=Path, metavar="FILE", help="save a Rerun recording")
+    recording.add_argument(
+        "--spawn", action="store_true", help="stream the run to a live Rerun viewer"
+    )
+    recording.add_argument(
+        "--rrd-hz",
+        type=float,
+        default=None,
+        metavar="HZ",
+        help="logging rate [Hz of simulated time] (default 20), independent of the control rate",
+    )
+    recording.add_argument(
+        "--render",
+        action="store_true",
+        help="also log top-down MuJoCo frames, rendered offscreen (MUJOCO_GL=egl or osmesa)",
+    )
 
     compare = sub.add_parser("compare", help="run several scenarios with one seed, side by side")
     compare.add_argument("scenarios", type=Path, nargs="+", help="scenario TOML files")
     compare.add_argument("--out", type=Path, help="also write each run's files to OUT/<name>/")
     scenario_options(compare)
+
+    view = sub.add_parser("view", help="open a saved recording in the Rerun viewer")
+    view.add_argument("rrd", type=Path, metavar="FILE", help="a .rrd recording")
     return parser
 
 
@@ -57,10 +79,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "run":
             return _run(args)
+        if args.command == "view":
+            return _view(args)
         return _compare(args)
     except MasnetError as exc:
         print(f"masnet-mj: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        # Outside the loop (building the world, writing files): the loop itself stops cleanly
+        # and returns a result marked as interrupted.
+        print("masnet-mj: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 def _load(path: Path, args: argparse.Namespace, seed: int | None = None) -> Scenario:
@@ -79,10 +108,121 @@ def _run(args: argparse.Namespace) -> int:
     scenario = _load(args.scenario, args)
     out_dir = args.out if args.out is not None else Path("out") / scenario.name
     check_writable(out_dir)
-    result = Simulation(scenario).run(progress=True)
+    recording = _check_recording_options(args)
+    sim = Simulation(scenario)
+    recording_failure = None
+    if not recording:
+        # Recording off: the rerun module is never imported and no observer runs.
+        result = sim.run(progress=True)
+    else:
+        result, recording_failure = _run_recorded(sim, args)
     summary = write_run(result, out_dir)
     _print_summary(summary, out_dir)
-    return EXIT_INTERRUPTED if result.interrupted else 0
+    if args.rrd is not None and recording_failure is None:
+        print(f"  wrote {args.rrd} (open it with: masnet-mj view {args.rrd})")
+    if result.interrupted:
+        return EXIT_INTERRUPTED
+    if recording_failure is not None:
+        print(f"masnet-mj: {recording_failure}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return 0
+
+
+def _check_recording_options(args: argparse.Namespace) -> bool:
+    """Validate the recording flags before the run; True if the run is recorded."""
+    from masnet_mj.exceptions import OutputError
+    from masnet_mj.output import check_file_writable
+
+    recording = args.rrd is not None or args.spawn
+    if not recording:
+        for flag, given in (("--rrd-hz", args.rrd_hz is not None), ("--render", args.render)):
+            if given:
+                raise OutputError(f"{flag}: needs --rrd FILE or --spawn")
+        return False
+    if args.rrd_hz is not None and not (args.rrd_hz > 0 and args.rrd_hz < float("inf")):
+        raise OutputError(f"--rrd-hz: must be a positive number of Hz, got {args.rrd_hz}")
+    if args.rrd is not None:
+        check_file_writable(args.rrd)
+    if args.spawn and sys.platform.startswith("linux"):
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise OutputError(
+                "--spawn: no display for a live viewer; record with --rrd FILE and open it "
+                "with masnet-mj view FILE where there is one"
+            )
+    if args.render:
+        _prepare_headless_gl()
+    return True
+
+
+def _prepare_headless_gl() -> None:
+    """Pick MuJoCo's OpenGL backend for offscreen frames; must run before MuJoCo is imported.
+
+    A user's MUJOCO_GL is kept. With a display, MuJoCo's default (GLFW) is kept. Headless,
+    OSMesa is chosen where its library is installed (software, works everywhere), else EGL.
+    """
+    import ctypes.util
+
+    if os.environ.get("MUJOCO_GL") or os.environ.get("DISPLAY"):
+        return
+    for backend, library in (("osmesa", "OSMesa"), ("egl", "EGL")):
+        if ctypes.util.find_library(library):
+            os.environ["MUJOCO_GL"] = backend
+            return
+
+
+def _run_recorded(sim: Any, args: argparse.Namespace) -> tuple[Any, str | None]:
+    """Run with a recorder; returns the result and why the recording failed (or None)."""
+    from masnet_mj import record
+
+    camera = None
+    if args.render:
+        from masnet_mj.camera import RenderUnavailable, TopDownCamera
+
+        try:
+            camera = TopDownCamera(sim.world)
+        except RenderUnavailable as exc:
+            print(f"masnet-mj: --render: {exc}; recording without frames", file=sys.stderr)
+    stream = record.open_stream(
+        rrd=args.rrd,
+        spawn=args.spawn,
+        name=sim.scenario.name,
+        layout=record.blueprint(camera=camera is not None),
+    )
+    recorder = record.Recorder(
+        sim,
+        stream,
+        hz=args.rrd_hz if args.rrd_hz is not None else record.DEFAULT_HZ,
+        scenario_text=record.scenario_document(sim.scenario.path, _given_overrides(args)),
+        frames=camera.render if camera is not None else None,
+    )
+    try:
+        result = sim.run(observers=[recorder], progress=True)
+    finally:
+        # Also after Ctrl-C (run() returns normally, marked interrupted) or an error: the
+        # buffered series are sent and the file gets its footer, so it loads.
+        failure = recorder.close()
+        if camera is not None:
+            camera.close()
+    return result, failure
+
+
+def _given_overrides(args: argparse.Namespace) -> list[str]:
+    given = [f"--set {item}" for item in args.overrides]
+    if args.seed is not None:
+        given.append(f"--seed {args.seed}")
+    if args.duration is not None:
+        given.append(f"--duration {args.duration}")
+    return given
+
+
+def _view(args: argparse.Namespace) -> int:
+    from masnet_mj.exceptions import OutputError
+
+    if not args.rrd.is_file():
+        raise OutputError(f"{args.rrd}: no such recording")
+    # The viewer that ships with rerun-sdk, as `python -m rerun`, so it is the one matching the
+    # installed SDK whatever is on PATH.
+    return subprocess.call([sys.executable, "-m", "rerun_cli", str(args.rrd)])
 
 
 def _print_summary(summary: dict[str, Any], out_dir: Path) -> None:

@@ -38,6 +38,31 @@ def check_writable(out_dir: Path) -> None:
         raise OutputError(f"{out_dir}: {probe} is not writable")
 
 
+def check_file_writable(path: Path) -> None:
+    """Fail before a run if the file ``path`` (e.g. ``--rrd``) cannot be created or replaced.
+
+    Nothing is created: the file must be writable if it exists, else its nearest existing
+    ancestor must be a writable folder.
+
+    Raises:
+        OutputError: One line naming the path and the reason.
+    """
+    resolved = path.resolve()
+    if resolved.is_dir():
+        raise OutputError(f"{path}: is a folder")
+    if resolved.exists():
+        if not os.access(resolved, os.W_OK):
+            raise OutputError(f"{path}: is not writable")
+        return
+    probe = resolved.parent
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise OutputError(f"{path}: {probe} is not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise OutputError(f"{path}: {probe} is not writable")
+
+
 def write_atomic(path: Path, text: str) -> None:
     """Write text to path through a temporary file in the same folder and a rename."""
     path.parent.mkdir(parents=True, exist_ok=True)
