@@ -102,13 +102,15 @@ def _load(path: Path, args: argparse.Namespace, seed: int | None = None) -> Scen
 
 
 def _run(args: argparse.Namespace) -> int:
+    scenario = _load(args.scenario, args)
+    out_dir = args.out if args.out is not None else Path("out") / scenario.name
+    recording = _check_recording_options(args)
+    # Imported after the recording options: --render must choose MuJoCo's GL backend before
+    # MuJoCo is first imported (by the simulation).
     from masnet_mj.output import check_writable, write_run
     from masnet_mj.simulation import Simulation
 
-    scenario = _load(args.scenario, args)
-    out_dir = args.out if args.out is not None else Path("out") / scenario.name
     check_writable(out_dir)
-    recording = _check_recording_options(args)
     sim = Simulation(scenario)
     recording_failure = None
     if not recording:
@@ -130,6 +132,9 @@ def _run(args: argparse.Namespace) -> int:
 
 def _check_recording_options(args: argparse.Namespace) -> bool:
     """Validate the recording flags before the run; True if the run is recorded."""
+    if args.render and (args.rrd is not None or args.spawn):
+        # First: masnet_mj.output imports the simulation, and so MuJoCo.
+        _prepare_headless_gl()
     from masnet_mj.exceptions import OutputError
     from masnet_mj.output import check_file_writable
 
@@ -149,8 +154,6 @@ def _check_recording_options(args: argparse.Namespace) -> bool:
                 "--spawn: no display for a live viewer; record with --rrd FILE and open it "
                 "with masnet-mj view FILE where there is one"
             )
-    if args.render:
-        _prepare_headless_gl()
     return True
 
 

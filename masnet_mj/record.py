@@ -62,9 +62,9 @@ DEFAULT_HZ = 20.0
 FIELD_PIXELS = 100
 #: A source that moved this far [m] since the last heat map makes a new one (a pixel).
 FIELD_RELOG_DISTANCE = ARENA_SIZE / FIELD_PIXELS
-#: A trail gains a vertex once its robot is this far [m] from the previous vertex, so a
-#: trail grows with the distance travelled, not with the run's length.
-TRAIL_STEP = 0.004
+#: A trail gains a vertex once its robot is this far [m] from the previous vertex (half a
+#: hull radius), so a trail grows with the distance travelled, not with the run's length.
+TRAIL_STEP = 0.01
 #: Scalar rows are buffered and sent with send_columns once this many have gathered.
 SERIES_FLUSH_ROWS = 40
 
@@ -513,11 +513,13 @@ class Recorder:
 # Streams and layout.
 
 
-def blueprint(*, camera: bool = False) -> rrb.Blueprint:
+def blueprint(*, camera: bool = False, follow: bool = False) -> rrb.Blueprint:
     """The default layout: the arena large on the left; H1, H2 and the workloads beside it.
 
     Args:
         camera: Add a tab with the MuJoCo top-down frames.
+        follow: Start with the time cursor on the newest data (e.g. the end of a saved run)
+            instead of the viewer's default.
     """
     arena = rrb.Spatial2DView(
         name="arena",
@@ -547,7 +549,7 @@ def blueprint(*, camera: bool = False) -> rrb.Blueprint:
             ),
             column_shares=[3, 2],
         ),
-        rrb.TimePanel(timeline="sim_time"),
+        rrb.TimePanel(timeline="sim_time", play_state="following" if follow else None),
         collapse_panels=True,
     )
 

@@ -352,18 +352,14 @@ def test_heat_map_marks_readings_below_threshold() -> None:
     assert above[-1] - above[0] > 300
 
 
-def _gl_available() -> bool:
-    backend = os.environ.get("MUJOCO_GL", "")
-    if backend == "egl":
-        return ctypes.util.find_library("EGL") is not None
-    return backend in ("", "osmesa") and ctypes.util.find_library("OSMesa") is not None
-
-
-@pytest.mark.skipif(not _gl_available(), reason="no OSMesa library for offscreen rendering")
+@pytest.mark.skipif(
+    ctypes.util.find_library("OSMesa") is None,
+    reason="no OSMesa library for offscreen rendering (Debian: apt-get install libosmesa6)",
+)
 def test_render_logs_one_top_down_frame_per_logged_tick(tmp_path: Path) -> None:
     rrd, out = tmp_path / "run.rrd", tmp_path / "out"
-    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
-    env.setdefault("MUJOCO_GL", "osmesa")
+    # Headless and MUJOCO_GL unset: the command line must pick a backend itself.
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "MUJOCO_GL")}
     done = masnet(
         "run",
         str(DYNAMIC),
