@@ -14,12 +14,14 @@ the viewer's y-down 2D space so that y points up, as in the paper's figures):
     arena/boundary          static  LineStrips2D: the square (0, 1)^2
     arena/field                     Image: heat map of phi, re-logged when a source has moved;
                                     grey where phi < s0 (a sensor there reads 0)
-    arena/sensors           static  Points2D positions; per frame, class_ids = the robot each
-                                    sensor reports to (the discrete Voronoi cells)
+    arena/sensors           static  Points2D positions; class_ids = the robot each sensor
+                                    reports to (the discrete Voronoi cells), re-logged when
+                                    a sensor changes robot
     arena/sources                   Points2D, labelled source_00, ...
     arena/robots                    Points2D with the hull radius, labelled robot_00, ...,
                                     coloured by mode (CVT blue, encroach orange)
-    arena/trails                    LineStrips2D: each robot's path so far
+    arena/trails                    LineStrips2D: each robot's path so far, a vertex every
+                                    TRAIL_STEP travelled, re-logged when a trail grows
     arena/centroids                 Points2D: p_i*
     arena/targets                   Points2D: the policy's targets
     arena/target_segments           LineStrips2D: robot -> target
@@ -198,6 +200,8 @@ class Recorder:
         self._modes = np.zeros(self.n, dtype=int)
         self._trail = np.zeros((self.n, 256, 2))
         self._trail_len = np.zeros(self.n, dtype=int)
+        self._trail_logged: np.ndarray | None = None
+        self._assignment_logged: np.ndarray | None = None
         self._rows: list[tuple[int, float, float, float, float, int, np.ndarray]] = []
         self.logged_ticks = 0
         self._log_static(scenario_text)
@@ -324,10 +328,7 @@ class Recorder:
             "arena/sources",
             rr.Points2D(state.sources, draw_order=_Z_SOURCES),
         )
-        rec.log(
-            "arena/sensors",
-            rr.Points2D.from_fields(class_ids=state.partition.assignment.astype(np.uint16)),
-        )
+        self.log_discrete_cells(state.partition.assignment)
         rec.log(
             "arena/centroids",
             rr.Points2D(
@@ -401,18 +402,33 @@ class Recorder:
             "arena/robots",
             rr.Points2D(positions, colors=MODE_COLORS[self._modes], draw_order=_Z_ROBOTS),
         )
-        # Each trail is its recorded vertices followed by the robot's current position.
+        # Trails change only when one gains a vertex. Their ends lag the robots by less than
+        # TRAIL_STEP, which is under the hull radius: the gap is hidden beneath the robot.
+        if np.array_equal(self._trail_len, self._trail_logged):
+            return
+        self._trail_logged = self._trail_len.copy()
         keep = np.arange(self._trail.shape[1])[None, :] < self._trail_len[:, None]
-        with_current = np.concatenate([keep, np.ones((self.n, 1), dtype=bool)], axis=1)
-        vertices = np.concatenate([self._trail, positions[:, None, :]], axis=1)[with_current]
         rec.log(
             "arena/trails",
             rr.LineStrips2D(
-                _strips(vertices, self._trail_len + 1),
+                _strips(self._trail[keep], self._trail_len),
                 radii=0.0015,
                 colors=self.colors,
                 draw_order=_Z_TRAILS,
             ),
+        )
+
+    def log_discrete_cells(self, assignment: np.ndarray) -> None:
+        """Each sensor's robot, as class ids; re-logged only when a sensor changed robot.
+
+        Args:
+            assignment: Robot index per sensor. Shape (m,) int.
+        """
+        if np.array_equal(assignment, self._assignment_logged):
+            return
+        self._assignment_logged = assignment.copy()
+        self.rec.log(
+            "arena/sensors", rr.Points2D.from_fields(class_ids=assignment.astype(np.uint16))
         )
 
     def log_cells(self, positions: np.ndarray) -> np.ndarray:

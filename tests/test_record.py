@@ -203,14 +203,44 @@ def test_encroaching_count_stays_within_team_size(recorded: dict) -> None:
     assert np.all((counts >= 0) & (counts <= n)) and np.all(counts == np.round(counts))
 
 
-def test_sensor_classes_name_a_robot_for_every_sensor(recorded: dict) -> None:
+def latest_at(ticks: np.ndarray, rows: list, at: np.ndarray) -> list:
+    """The latest of rows (logged at ticks, sorted) at or before each tick of at."""
+    index = np.searchsorted(ticks, at, side="right") - 1
+    assert np.all(index >= 0), "no row at the start"
+    return [rows[i] for i in index]
+
+
+def test_sensor_classes_are_nearest_robot_at_every_logged_tick(recorded: dict) -> None:
     rec: Recording = recorded["recording"]
-    _, _, class_ids = rec.rows("/arena/sensors", "Points2D:class_ids")
-    n, m = recorded["summary"]["n_robots"], recorded["summary"]["n_sensors"]
-    assert len(class_ids) == round(DURATION * HZ) + 1
-    for ids in class_ids:
-        ids = np.array(ids)
-        assert len(ids) == m and ids.min() >= 0 and ids.max() < n
+    robot_ticks, _, positions = rec.rows("/arena/robots", "Points2D:positions")
+    class_ticks, _, class_ids = rec.rows("/arena/sensors", "Points2D:class_ids")
+    (sensors,) = [
+        np.array(batch.column("Points2D:positions")[0].as_py())
+        for batch in rec.static["/arena/sensors"]
+        if "Points2D:positions" in batch.schema.names
+    ]
+    assert class_ticks[0] == 0
+    for robots, ids in zip(positions, latest_at(class_ticks, class_ids, robot_ticks), strict=True):
+        d2 = ((sensors[:, None, :] - np.array(robots)[None, :, :]) ** 2).sum(axis=2)
+        nearest = np.argmin(d2, axis=1)
+        two = np.sort(d2, axis=1)[:, :2]
+        # Rerun stores f32 positions: where two robots are within rounding of a sensor, the
+        # simulation's (f64) choice cannot be re-derived here.
+        clear = two[:, 1] - two[:, 0] > 1e-6
+        np.testing.assert_array_equal(np.array(ids)[clear], nearest[clear])
+
+
+def test_trails_start_at_the_start_and_end_under_the_robot(recorded: dict) -> None:
+    rec: Recording = recorded["recording"]
+    robot_ticks, _, positions = rec.rows("/arena/robots", "Points2D:positions")
+    trail_ticks, _, trails = rec.rows("/arena/trails", "LineStrips2D:strips")
+    start = np.array(positions[0])
+    for strip, p0 in zip(trails[-1], start, strict=True):
+        np.testing.assert_array_equal(np.array(strip[0], dtype=np.float32), p0)
+    for robots, strips in zip(positions, latest_at(trail_ticks, trails, robot_ticks), strict=True):
+        ends = np.array([strip[-1] for strip in strips])
+        gap = np.linalg.norm(ends - np.array(robots), axis=1)
+        assert np.all(gap < record.TRAIL_STEP + 1e-6), gap.max()
 
 
 def test_voronoi_cells_are_closed_polygons_inside_arena(recorded: dict) -> None:
