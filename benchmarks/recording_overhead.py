@@ -1,0 +1,97 @@
+"""Recording overhead: a recorded run against an unrecorded one, side by side in one process.
+
+Runs ``paper-dynamic-consensus`` (or another scenario) alternately without and with a Rerun
+recording at the default logging rate, a few times each, and prints one JSON document with
+the median wall times of the loop, their ratio (the target is at most 1.5), the ratio of
+process CPU times (Rerun encodes and writes on its own threads) and the size of the ``.rrd``.
+The recorded timing includes closing the recording (flushing it to disk).
+
+    python benchmarks/recording_overhead.py [--duration S] [--repeats N] [--hz HZ]
+
+Without ``--duration`` the scenario's own duration (60 s simulated) is used.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from masnet_mj import record
+from masnet_mj.scenario import Scenario, load_scenario
+from masnet_mj.simulation import Simulation
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def timed_run(scenario: Scenario, rrd: Path | None, hz: float) -> tuple[float, float]:
+    """Wall and CPU time [s] of one run (world built beforehand), recording to rrd if given.
+
+    CPU time is the whole process's, so it includes Rerun's encoding and writing threads.
+    """
+    sim = Simulation(scenario)
+    if rrd is None:
+        wall, cpu = time.perf_counter(), time.process_time()
+        sim.run()
+        return time.perf_counter() - wall, time.process_time() - cpu
+    stream = record.open_stream(rrd=rrd, name=scenario.name, layout=record.blueprint())
+    recorder = record.Recorder(sim, stream, hz=hz)
+    wall, cpu = time.perf_counter(), time.process_time()
+    sim.run(observers=[recorder])
+    failure = recorder.close()
+    if failure is not None:
+        raise SystemExit(failure)
+    return time.perf_counter() - wall, time.process_time() - cpu
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--scenario", type=Path, default=ROOT / "scenarios" / "paper-dynamic-consensus.toml"
+    )
+    parser.add_argument("--duration", type=float, help="simulated seconds (default: scenario's)")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--hz", type=float, default=record.DEFAULT_HZ, help="logging rate")
+    args = parser.parse_args(argv)
+
+    scenario = load_scenario(args.scenario, duration=args.duration)
+    plain, recorded = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        rrd = Path(tmp) / "run.rrd"
+        # Alternate the two, so that a slow spell of a shared machine hits both alike.
+        for _ in range(args.repeats):
+            plain.append(timed_run(scenario, None, args.hz))
+            recorded.append(timed_run(scenario, rrd, args.hz))
+        size = rrd.stat().st_size
+    median_plain = statistics.median(w for w, _ in plain)
+    median_recorded = statistics.median(w for w, _ in recorded)
+    cpu_plain = statistics.median(c for _, c in plain)
+    cpu_recorded = statistics.median(c for _, c in recorded)
+    report = {
+        "scenario": scenario.name,
+        "sim_time_s": scenario.duration,
+        "rrd_hz": args.hz,
+        "repeats": args.repeats,
+        "wall_s_unrecorded": [round(w, 3) for w, _ in plain],
+        "wall_s_recorded": [round(w, 3) for w, _ in recorded],
+        "median_s_unrecorded": round(median_plain, 3),
+        "median_s_recorded": round(median_recorded, 3),
+        "ratio": round(median_recorded / median_plain, 3),
+        "target_ratio": 1.5,
+        "cpu_ratio": round(cpu_recorded / cpu_plain, 3),
+        "rrd_bytes": size,
+        "rrd_mib": round(size / 2**20, 2),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {sys.version.split()[0]}",
+    }
+    print(json.dumps(report, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
