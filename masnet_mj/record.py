@@ -69,6 +69,14 @@ FIELD_RELOG_DISTANCE = ARENA_SIZE / FIELD_PIXELS
 TRAIL_STEP = 0.01
 #: Scalar rows are buffered and sent with send_columns once this many have gathered.
 SERIES_FLUSH_ROWS = 40
+# The scalar series, in the order of a buffered row's fields after (tick, time).
+_SERIES = (
+    "metrics/h1",
+    "metrics/h2",
+    "metrics/mean_centroid_distance",
+    "metrics/encroaching",
+    "metrics/workloads",
+)
 
 MODE_COLORS = np.array([[60, 120, 230], [250, 140, 20]], dtype=np.uint8)  # CVT, encroach
 BELOW_THRESHOLD_COLOR = np.array([96, 96, 96], dtype=np.uint8)
@@ -203,7 +211,7 @@ class Recorder:
         self._trail_logged: np.ndarray | None = None
         self._assignment_logged: np.ndarray | None = None
         self._rows: list[tuple[int, float, float, float, float, int, np.ndarray]] = []
-        self.logged_ticks = 0
+        self._series_sent = dict.fromkeys(_SERIES, 0)
         self._log_static(scenario_text)
 
     # ----------------------------------------------------------------------------------------
@@ -233,8 +241,8 @@ class Recorder:
             rr.Transform3D(scale=[ARENA_SIZE / FIELD_PIXELS, ARENA_SIZE / FIELD_PIXELS, 1.0]),
             static=True,
         )
-        # Discrete cells: the sensors keep their positions; each frame logs only which robot
-        # each reports to, as class ids that this context turns into the robot's colour.
+        # Discrete cells: the sensors keep their positions; frames log only which robot each
+        # reports to, as class ids that this context turns into the robot's colour and name.
         rec.log(
             "arena/sensors",
             rr.AnnotationContext(
@@ -354,9 +362,10 @@ class Recorder:
                 ),
             )
         neighbours = self.log_cells(positions)
-        self.log_links(
-            positions, state.temporary_links if state.targets is not None else neighbours
-        )
+        # The final measurement has no policy step and so no links of its own: the cells'
+        # neighbours are the same rule on the same positions.
+        temporary = state.temporary_links if state.targets is not None else neighbours
+        self.log_links(positions, temporary)
         if self.frames is not None:
             rec.log("camera/top_down", rr.Image(self.frames()).compress(jpeg_quality=85))
         encroaching = int(np.count_nonzero(self._modes == MODE_ENCROACH))
@@ -373,7 +382,6 @@ class Recorder:
                 state.partition.masses.copy(),
             )
         )
-        self.logged_ticks += 1
         if len(self._rows) >= SERIES_FLUSH_ROWS:
             self.flush_series()
 
@@ -482,30 +490,32 @@ class Recorder:
     # Series and closing.
 
     def flush_series(self) -> None:
-        """Send the buffered scalar rows in columns (one send_columns call per series)."""
-        rows, self._rows = self._rows, []
-        if not rows:
-            return
-        ticks, times, h1, h2, dist, enc, masses = zip(*rows, strict=True)
-        indexes = [
-            rr.TimeColumn("tick", sequence=np.array(ticks, dtype=np.int64)),
-            rr.TimeColumn("sim_time", duration=np.array(times, dtype=float)),
-        ]
-        columns = {
-            "metrics/h1": h1,
-            "metrics/h2": h2,
-            "metrics/mean_centroid_distance": dist,
-            "metrics/encroaching": enc,
-        }
-        for path, values in columns.items():
+        """Send the buffered scalar rows in columns (one send_columns call per series).
+
+        Each series remembers how many rows it has sent, so a Ctrl-C between two calls leaves
+        the others to be sent by the next flush (at close) without sending any row twice.
+        """
+        for column, path in enumerate(_SERIES, start=2):
+            rows = self._rows[self._series_sent[path] :]
+            if not rows:
+                continue
+            ticks = np.array([row[0] for row in rows], dtype=np.int64)
+            times = np.array([row[1] for row in rows], dtype=float)
+            values = np.array([row[column] for row in rows], dtype=float)
             self.rec.send_columns(
-                path, indexes=indexes, columns=rr.Scalars.columns(scalars=np.array(values, float))
+                path,
+                indexes=[
+                    rr.TimeColumn("tick", sequence=ticks),
+                    rr.TimeColumn("sim_time", duration=times),
+                ],
+                columns=rr.Scalars.columns(scalars=values),
             )
-        self.rec.send_columns(
-            "metrics/workloads",
-            indexes=indexes,
-            columns=rr.Scalars.columns(scalars=np.vstack(masses)),
-        )
+            self._series_sent[path] += len(rows)
+        sent = min(self._series_sent.values())
+        if sent:
+            del self._rows[:sent]
+            for path in _SERIES:
+                self._series_sent[path] -= sent
 
     def close(self) -> str | None:
         """Send what is buffered and flush the stream; the recording is then complete.
