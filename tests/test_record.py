@@ -333,8 +333,10 @@ def test_ctrl_c_leaves_loadable_recording_and_interrupted_summary(tmp_path: Path
     rec = Recording(rrd)
     ticks, _, _ = rec.rows("/arena/robots", "Points2D:positions")
     h1_ticks, _ = rec.scalars("/metrics/h1")
-    # Every logged frame's series rows were sent before the file was closed.
-    np.testing.assert_array_equal(h1_ticks, ticks)
+    # The buffered series rows were sent before the file was closed: every frame has its row,
+    # except the frame that Ctrl-C cut short (its robots may be logged, its row not yet).
+    assert len(ticks) - 1 <= len(h1_ticks) <= len(ticks)
+    np.testing.assert_array_equal(h1_ticks, ticks[: len(h1_ticks)])
     assert ticks[-1] / 50.0 <= summary["sim_time_s"]
 
 
