@@ -412,7 +412,7 @@ class Recorder:
         )
         # Trails change only when one gains a vertex. Their ends lag the robots by less than
         # TRAIL_STEP, which is under the hull radius: the gap is hidden beneath the robot.
-        if np.array_equal(self._trail_len, self._trail_logged):
+        if self._trail_logged is not None and np.array_equal(self._trail_len, self._trail_logged):
             return
         self._trail_logged = self._trail_len.copy()
         keep = np.arange(self._trail.shape[1])[None, :] < self._trail_len[:, None]
@@ -432,7 +432,9 @@ class Recorder:
         Args:
             assignment: Robot index per sensor. Shape (m,) int.
         """
-        if np.array_equal(assignment, self._assignment_logged):
+        if self._assignment_logged is not None and np.array_equal(
+            assignment, self._assignment_logged
+        ):
             return
         self._assignment_logged = assignment.copy()
         self.rec.log(
