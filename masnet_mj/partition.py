@@ -2,6 +2,15 @@
 
 Each sensor reports to its nearest robot; the groups of sensors are the discrete Voronoi cells.
 No cell boundary is ever computed (paper section 2.2). Plain numpy and scipy.
+
+Two ways in:
+
+- :func:`partition` is stateless: it assigns every sensor afresh.
+- :class:`PartitionTracker` exploits what the simulation knows: the sensors never move, the
+  robots move a little per tick, and with static sources and no noise the readings never change.
+  It keeps, per sensor, a certificate of how far the robots may still move before the sensor
+  could change cell, re-decides only the sensors whose certificate ran out, and updates the cell
+  moments by the sensors that changed cell. Its assignment equals the brute-force rule exactly.
 """
 
 from __future__ import annotations
@@ -12,8 +21,18 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 # Two distances closer than this (relative) are re-decided by the exact brute-force rule, so the
-# KD-tree's rounding never decides a tie.
+# KD-tree's rounding never decides a tie; the tracker also re-decides every such sensor each tick.
 _TIE_RTOL = 1e-9
+# Up to this many robots the brute force (one broadcast pass) beats a KD-tree query; measured on
+# the 2-core benchmark machine, the two cross between 30 and 100 robots.
+_BRUTE_FORCE_MAX_ROBOTS = 32
+# Sensors per broadcast block of the brute force: bounds the (block, n) scratch arrays.
+_BLOCK = 8192
+# The tracker's cell moments are updated incrementally in floating point; every this many
+# updates they are summed afresh, so rounding never accumulates over a long run.
+_REFRESH_EVERY = 256
+# Up to this many sensors changing cell, ufunc.at moves their moments faster than a bincount.
+_FEW_MOVES = 64
 
 
 class Partition(NamedTuple):
@@ -48,9 +67,9 @@ def nearest_robot_brute_force(sensors: np.ndarray, robots: np.ndarray) -> np.nda
 def nearest_robot(sensors: np.ndarray, robots: np.ndarray) -> np.ndarray:
     """Each sensor's nearest robot (eq. 3), ties broken by the lowest robot index.
 
-    A KD-tree of the robots answers most sensors; the few whose two nearest robots are within
-    rounding of each other are decided by the brute-force rule, so the result equals
-    :func:`nearest_robot_brute_force` exactly.
+    Equals :func:`nearest_robot_brute_force` exactly: few robots are decided by the same
+    arithmetic in blocks; many robots by a KD-tree of the robots, with the sensors whose two
+    nearest robots are within rounding of each other re-decided by the brute-force rule.
 
     Args:
         sensors: Shape (m, 2) [m].
@@ -59,14 +78,8 @@ def nearest_robot(sensors: np.ndarray, robots: np.ndarray) -> np.ndarray:
     Returns:
         Robot index per sensor. Shape (m,) int.
     """
-    n = len(robots)
-    if n == 1:
-        return np.zeros(len(sensors), dtype=np.intp)
-    dist, idx = cKDTree(robots).query(sensors, k=2)
-    assignment = idx[:, 0].astype(np.intp)
-    near_tie = dist[:, 1] - dist[:, 0] <= _TIE_RTOL * (1.0 + dist[:, 1])
-    if np.any(near_tie):
-        assignment[near_tie] = nearest_robot_brute_force(sensors[near_tie], robots)
+    sensors = np.asarray(sensors, dtype=float)
+    assignment, _ = _nearest_two(sensors[:, 0], sensors[:, 1], np.asarray(robots, dtype=float))
     return assignment
 
 
@@ -102,6 +115,242 @@ def partition(
     centroids[has_mass, 0] = mx[has_mass] / mass[has_mass]
     centroids[has_mass, 1] = my[has_mass] / mass[has_mass]
     return Partition(assignment=assignment, masses=mass * cell_area, centroids=centroids)
+
+
+class PartitionTracker:
+    """The partition of a fixed set of sensors, kept up to date as the robots move.
+
+    Why it is exact: a sensor's *margin* is the distance to its second-nearest robot minus the
+    distance to its nearest. Moving robot i by d_i changes its distances by at most d_i, so a
+    margin, decided by two different robots, shrinks by at most the sum of the two largest d_i.
+    The tracker adds that sum up over the updates into a *budget* and stores, per sensor,
+    ``key = margin + budget`` from the update that last decided it. While ``key - budget``
+    exceeds a rounding tolerance the sensor still has a unique nearest robot, the one it had;
+    only the other sensors are re-decided, by the brute-force rule. A sensor within rounding of
+    a tie is re-decided at every update.
+
+    The cell moments (per cell: sum of phi, phi x, phi y, phi |x|^2 with coordinates from
+    ``origin``, and the count of positive readings) follow the sensors that changed cell when
+    the readings are static, and are summed afresh when readings come with each update.
+
+    Args:
+        sensors: Sensor positions q_j, fixed for the tracker's life. Shape (m, 2) [m].
+        cell_area: Delta A [m^2].
+        static_readings: Readings that never change (static sources, no noise), or None when
+            every :meth:`update` brings its own. Shape (m,) [density].
+        origin: Origin of the moments' coordinates; the arena centre keeps the second moment
+            small, so H1 from moments keeps its precision. Shape (2,) [m].
+    """
+
+    def __init__(
+        self,
+        sensors: np.ndarray,
+        cell_area: float,
+        static_readings: np.ndarray | None = None,
+        origin: tuple[float, float] = (0.5, 0.5),
+    ) -> None:
+        sensors = np.asarray(sensors, dtype=float)
+        self.cell_area = float(cell_area)
+        self.origin = np.asarray(origin, dtype=float)
+        self._sensors_xy = np.ascontiguousarray(sensors.T)  # one gather fetches x and y
+        self._rel = sensors - self.origin
+        self._tol = _TIE_RTOL * (1.0 + float(np.max(np.abs(sensors), initial=0.0)))
+        m = len(sensors)
+        #: Robot index per sensor after the last update; read-only, replaced when it changes.
+        self.assignment = np.zeros(m, dtype=np.intp)
+        self._key = np.zeros(m)
+        self._budget = 0.0
+        self._robots: np.ndarray | None = None
+        self._weights = None if static_readings is None else self._moment_weights(static_readings)
+        #: Per cell: sum phi, sum phi x, sum phi y, sum phi |x|^2, count of phi > 0. Shape (n, 5).
+        self.moments = np.zeros((0, _N_MOMENTS))
+        self._since_refresh = 0
+        #: How many sensors the last update re-decided.
+        self.last_redecided = 0
+
+    def update(self, robots: np.ndarray, readings: np.ndarray | None = None) -> Partition:
+        """The partition for this tick's robot positions.
+
+        Args:
+            robots: Robot positions p_i. Shape (n, 2) [m].
+            readings: This tick's readings, shape (m,); given exactly when the tracker has no
+                static readings.
+
+        Returns:
+            The partition. Later updates never change its arrays; its assignment is read-only
+            and shared with the tracker until a sensor changes cell.
+        """
+        if (readings is None) != (self._weights is not None):
+            raise ValueError(
+                "update() takes readings exactly when the tracker was built without static_readings"
+            )
+        robots = np.array(robots, dtype=float)  # a copy: the next update compares against it
+        previous, self._robots = self._robots, robots
+        fresh = previous is None or previous.shape != robots.shape
+        if fresh:
+            undecided = np.arange(len(self._key))
+        else:
+            step = robots - previous
+            step *= step
+            self._budget += _two_largest_sum(np.sqrt(step[:, 0] + step[:, 1]))
+            undecided = (self._key <= self._budget + self._tol).nonzero()[0]
+        self.last_redecided = len(undecided)
+        old = new = moved = undecided[:0]
+        if len(undecided):
+            sx, sy = self._sensors_xy[:, undecided]
+            new, margin = _nearest_two(sx, sy, robots)
+            self._key[undecided] = margin + self._budget
+            old = self.assignment[undecided]
+            moved = (new != old).nonzero()[0]
+            if len(moved):
+                # Copy on write: the partition handed out last tick keeps its assignment.
+                self.assignment = self.assignment.copy()
+                self.assignment[undecided[moved]] = new[moved]
+                self.assignment.flags.writeable = False
+
+        n = len(robots)
+        if readings is not None:
+            self.moments = _cell_sums(self.assignment, self._moment_weights(readings), n)
+        elif fresh or self._since_refresh >= _REFRESH_EVERY:
+            assert self._weights is not None
+            self.moments = _cell_sums(self.assignment, self._weights, n)
+            self._since_refresh = 0
+        else:
+            self._since_refresh += 1
+            if len(moved):
+                assert self._weights is not None
+                weights = self._weights[undecided[moved]]
+                if len(moved) <= _FEW_MOVES:
+                    np.subtract.at(self.moments, old[moved], weights)
+                    np.add.at(self.moments, new[moved], weights)
+                else:
+                    self.moments += _cell_moves(old[moved], new[moved], weights, n)
+                # A cell left without a positive reading has exactly zero mass, whatever the
+                # rounding of the subtractions left, as the stateless partition has.
+                self.moments[self.moments[:, 4] == 0.0] = 0.0
+        return self._result(robots)
+
+    def information_uncertainty(self, robots: np.ndarray) -> float:
+        """H1 (eq. 2 times Delta A) of the last update, from the cell moments in O(n).
+
+        sum_{j in V_i} phi_j |q_j - p_i|^2 = S2_i - 2 p_i . S1_i + |p_i|^2 S0_i, with every
+        coordinate taken from ``origin``.
+
+        Args:
+            robots: The positions given to the last update. Shape (n, 2) [m].
+        """
+        m = self.moments
+        p = robots - self.origin
+        s1 = m[:, 1:3]
+        total = m[:, 3].sum() - 2.0 * np.vdot(p, s1) + np.vdot(p, p * m[:, 0:1])
+        return float(total) * self.cell_area
+
+    def _moment_weights(self, readings: np.ndarray) -> np.ndarray:
+        readings = np.asarray(readings, dtype=float)
+        weights = np.empty((len(readings), _N_MOMENTS))
+        weights[:, 0] = readings
+        weights[:, 1:3] = readings[:, None] * self._rel
+        weights[:, 3] = readings * (self._rel[:, 0] ** 2 + self._rel[:, 1] ** 2)
+        weights[:, 4] = readings > 0.0
+        return weights
+
+    def _result(self, robots: np.ndarray) -> Partition:
+        m = self.moments
+        centroids = robots.copy()
+        # An empty or all-zero cell has no centroid (0/0 in eq. 7): its robot keeps its own
+        # position as target, so it holds still until its cell gains mass.
+        has_mass = m[:, 4:5] > 0.0
+        np.divide(m[:, 1:3], m[:, 0:1], out=centroids, where=has_mass)
+        np.add(centroids, self.origin, out=centroids, where=has_mass)
+        return Partition(
+            assignment=self.assignment, masses=m[:, 0] * self.cell_area, centroids=centroids
+        )
+
+
+# Moments per cell: phi, phi x, phi y, phi |x|^2 and the count of positive readings.
+_N_MOMENTS = 5
+_MOMENT_COLUMNS = np.arange(_N_MOMENTS)
+
+
+def _two_largest_sum(values: np.ndarray) -> float:
+    if len(values) < 2:
+        return float(values.sum())
+    if len(values) <= 64:  # for a few robots, Python beats a numpy partition's fixed overhead
+        first, second = sorted(values.tolist())[-2:]
+        return first + second
+    return float(np.partition(values, -2)[-2:].sum())
+
+
+def _cell_sums(assignment: np.ndarray, weights: np.ndarray, n: int) -> np.ndarray:
+    """Per-cell sums of the weight columns: shape (n, 5) from (m,) cells and (m, 5) weights."""
+    bins = (assignment[:, None] * _N_MOMENTS + _MOMENT_COLUMNS).ravel()
+    sums = np.bincount(bins, weights=weights.ravel(), minlength=n * _N_MOMENTS)
+    return sums.reshape(n, _N_MOMENTS)
+
+
+def _cell_moves(old: np.ndarray, new: np.ndarray, weights: np.ndarray, n: int) -> np.ndarray:
+    """Change of the per-cell sums when sensors of these weights move from old to new cells."""
+    return _cell_sums(np.concatenate((old, new)), np.concatenate((-weights, weights)), n)
+
+
+def _nearest_two(
+    sx: np.ndarray, sy: np.ndarray, robots: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest robot per sensor (brute-force rule exactly) and the margin to the second nearest.
+
+    Args:
+        sx: Sensor x. Shape (k,) [m].
+        sy: Sensor y. Shape (k,) [m].
+        robots: Shape (n, 2) [m].
+
+    Returns:
+        Robot index per sensor (shape (k,) int) and second-nearest minus nearest distance
+        (shape (k,) [m]; inf with one robot, within rounding of 0 on a tie).
+    """
+    k, n = len(sx), len(robots)
+    if n == 1 or k == 0:
+        return np.zeros(k, dtype=np.intp), np.full(k, np.inf)
+    if n > _BRUTE_FORCE_MAX_ROBOTS:
+        return _nearest_two_kdtree(sx, sy, robots)
+    if k > _BLOCK:  # bound the (n, k) scratch arrays
+        blocks = [
+            _nearest_two_brute_force(sx[i : i + _BLOCK], sy[i : i + _BLOCK], robots)
+            for i in range(0, k, _BLOCK)
+        ]
+        return np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks])
+    return _nearest_two_brute_force(sx, sy, robots)
+
+
+def _nearest_two_brute_force(
+    sx: np.ndarray, sy: np.ndarray, robots: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    # The same operations, in the same order, as _squared_distances, with the robots along
+    # axis 0 where numpy reduces fastest: argmin is the brute-force rule bit for bit, the
+    # lowest index winning ties.
+    dx = sx - robots[:, 0:1]
+    dy = sy - robots[:, 1:2]
+    d2 = dx * dx
+    dy *= dy
+    d2 += dy
+    best = d2.argmin(axis=0)
+    columns = np.arange(len(sx))
+    nearest = d2[best, columns]
+    d2[best, columns] = np.inf
+    return best, np.sqrt(d2.min(axis=0)) - np.sqrt(nearest)
+
+
+def _nearest_two_kdtree(
+    sx: np.ndarray, sy: np.ndarray, robots: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    sensors = np.column_stack([sx, sy])
+    dist, idx = cKDTree(robots).query(sensors, k=2)
+    assignment = idx[:, 0].astype(np.intp)
+    margin = dist[:, 1] - dist[:, 0]
+    near_tie = margin <= _TIE_RTOL * (1.0 + dist[:, 1])
+    if np.any(near_tie):
+        assignment[near_tie] = nearest_robot_brute_force(sensors[near_tie], robots)
+        margin[near_tie] = 0.0  # a tracker re-decides it at every update
+    return assignment, margin
 
 
 def _squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
