@@ -6,7 +6,10 @@ sensor count. Plain numpy.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.distance import pdist
+from scipy.spatial import cKDTree
+
+# Above this many robots the pair distance uses a KD-tree instead of all n^2 pairs.
+_PAIRWISE_MAX_ROBOTS = 256
 
 
 def information_uncertainty(
@@ -38,12 +41,14 @@ def workload_imbalance(masses: np.ndarray) -> float:
     Args:
         masses: Workloads M_i. Shape (n,) [density m^2].
     """
-    return float(np.sum((masses - masses.mean()) ** 2))
+    deviation = masses - masses.sum() / len(masses)
+    return float(deviation @ deviation)
 
 
 def mean_centroid_distance(robots: np.ndarray, centroids: np.ndarray) -> float:
     """Mean of |p_i* - p_i| over the robots (the paper's Fig. 2) [m]."""
-    return float(np.mean(np.linalg.norm(centroids - robots, axis=1)))
+    d = centroids - robots
+    return float(np.hypot(d[:, 0], d[:, 1]).sum()) / len(d)
 
 
 def min_pair_distance(robots: np.ndarray) -> float:
@@ -52,6 +57,16 @@ def min_pair_distance(robots: np.ndarray) -> float:
     Args:
         robots: Shape (n, 2) [m].
     """
-    if len(robots) < 2:
+    n = len(robots)
+    if n < 2:
         return float("inf")
-    return float(pdist(robots).min())
+    if n > _PAIRWISE_MAX_ROBOTS:
+        distances, _ = cKDTree(robots).query(robots, k=2)
+        return float(distances[:, 1].min())
+    # All pairs at once; called every tick, so a few array operations rather than pdist,
+    # whose per-call overhead is larger than the whole computation for a dozen robots.
+    dx = robots[:, 0:1] - robots[:, 0]
+    dy = robots[:, 1:2] - robots[:, 1]
+    d2 = dx * dx + dy * dy
+    d2.flat[:: n + 1] = np.inf  # a robot is no pair with itself
+    return float(np.sqrt(d2.min()))

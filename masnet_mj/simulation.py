@@ -18,7 +18,7 @@ import numpy as np
 
 from masnet_mj import control, graph, metrics, placement, policy
 from masnet_mj.field import sensor_readings
-from masnet_mj.partition import Partition, partition
+from masnet_mj.partition import Partition, PartitionTracker
 from masnet_mj.safety import MinkSafety, PassThrough, Reference, ReferenceFilter
 from masnet_mj.scenario import ARENA_SIZE, ROBOT_RADIUS, Scenario
 from masnet_mj.sources import SourceMotion, make_source_motion
@@ -219,6 +219,24 @@ class Simulation:
         noise_seed = s.sensors.noise_seed if s.sensors.noise_seed is not None else s.seed
         noise_rng = stream(noise_seed, _STREAM_NOISE)
         policy_rng = stream(s.seed, _STREAM_POLICY)
+        # Static sources and noiseless sensors read the same every tick: read once, and let the
+        # tracker move only the sensors that change cell.
+        static_sources = s.sources.motion == "static" or s.sources.speed == 0.0
+        self._static_readings = (
+            sensor_readings(
+                self.sensors, sources.positions, self.amplitudes, self.decays, s.field.threshold
+            )
+            if static_sources and s.sensors.noise_std == 0.0
+            else None
+        )
+        if self._static_readings is not None:
+            self._static_readings.flags.writeable = False  # handed to every tick's observers
+        self._tracker = PartitionTracker(
+            self.sensors,
+            self.cell_area,
+            static_readings=self._static_readings,
+            origin=(ARENA_SIZE / 2, ARENA_SIZE / 2),
+        )
         dt = 1.0 / s.control.rate
         substeps = s.control.substeps
         n_ticks = s.n_ticks
@@ -262,8 +280,9 @@ class Simulation:
                     world.force_limit,
                 )
                 world.step(force, substeps)
-                sources.step(dt, world.positions())
-                world.set_sources(sources.positions)
+                if not static_sources:
+                    sources.step(dt, world.positions())
+                    world.set_sources(sources.positions)
                 if bar is not None:
                     bar.update(1)
         except KeyboardInterrupt:
@@ -315,20 +334,25 @@ class Simulation:
     ) -> TickState:
         s, world = self.scenario, self.world
         positions, velocities = world.positions(), world.velocities()
-        readings = sensor_readings(
-            self.sensors,
-            sources.positions,
-            self.amplitudes,
-            self.decays,
-            s.field.threshold,
-            s.sensors.noise_std,
-            noise_rng,
-        )
-        part = partition(self.sensors, readings, positions, self.cell_area)
+        if self._static_readings is not None:
+            readings = self._static_readings
+            part = self._tracker.update(positions)
+        else:
+            readings = sensor_readings(
+                self.sensors,
+                sources.positions,
+                self.amplitudes,
+                self.decays,
+                s.field.threshold,
+                s.sensors.noise_std,
+                noise_rng,
+            )
+            part = self._tracker.update(positions, readings)
         temporary = np.zeros((0, 2), dtype=np.intp)
         targets: policy.Targets | None = None
-        reference = Reference(part.centroids, np.zeros_like(positions), False, 0.0)
-        if not final:
+        if final:
+            reference = Reference(part.centroids, np.zeros_like(positions), False, 0.0)
+        else:
             if s.policy.algorithm == "consensus":
                 # Temporary links: robots whose Voronoi cells share a boundary this tick.
                 temporary = bounded_voronoi(positions, ARENA_SIZE).neighbours
@@ -356,9 +380,7 @@ class Simulation:
             targets=targets,
             reference=reference,
             temporary_links=temporary,
-            h1=metrics.information_uncertainty(
-                self.sensors, readings, positions, part.assignment, self.cell_area
-            ),
+            h1=self._tracker.information_uncertainty(positions),
             h2=metrics.workload_imbalance(part.masses),
             mean_centroid_distance=metrics.mean_centroid_distance(positions, part.centroids),
             min_pair_distance=metrics.min_pair_distance(positions),
