@@ -27,7 +27,7 @@ ARENA_SIZE = 1.0
 #: Hull radius of a robot [m]; must match ``models/robot.xml`` (checked by the model tests).
 ROBOT_RADIUS = 0.02
 
-ALGORITHMS = ("cvt", "consensus")
+ALGORITHMS = ("cvt", "consensus", "cvt-exact")
 SENSOR_LAYOUTS = ("grid", "random")
 SOURCE_MOTIONS = ("static", "drift", "evasive")
 GRAPHS = ("ba", "complete")
@@ -126,7 +126,8 @@ class ControlConfig:
 
 @dataclass(frozen=True)
 class PolicyConfig:
-    """Target selection: Algorithm 1 (``cvt``) or Algorithm 2 (``consensus``)."""
+    """Target selection: Algorithm 1 (``cvt``), Algorithm 2 (``consensus``), or the exact-boundary
+    CVT baseline of the paper's reference [18] (``cvt-exact``)."""
 
     algorithm: str = field(default="cvt", metadata=_meta(choices=ALGORITHMS))
     encroach_gain: float = field(default=0.8, metadata=_meta(positive=True, unit=True))

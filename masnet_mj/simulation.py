@@ -17,6 +17,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from masnet_mj import control, graph, metrics, placement, policy
+from masnet_mj.exact import exact_partition
 from masnet_mj.field import sensor_readings
 from masnet_mj.partition import Partition, PartitionTracker
 from masnet_mj.safety import MinkSafety, PassThrough, Reference, ReferenceFilter
@@ -365,6 +366,18 @@ class Simulation:
                     policy_rng,
                     s.policy.encroach_gain,
                 )
+            elif s.policy.algorithm == "cvt-exact":
+                # The baseline of the paper's [18]: exact cells and integrated centroids from the
+                # known density; the sensors' partition above only measures H1 and H2.
+                cells = exact_partition(
+                    positions,
+                    sources.positions,
+                    self.amplitudes,
+                    self.decays,
+                    s.field.threshold,
+                    ARENA_SIZE,
+                )
+                targets = policy.cvt_targets(cells.centroids)
             else:
                 targets = policy.cvt_targets(part.centroids)
             reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
