@@ -18,6 +18,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from scipy.ndimage import maximum_filter
 from scipy.spatial import cKDTree
 
 # Two distances closer than this (relative) are re-decided by the exact brute-force rule, so the
@@ -79,7 +80,7 @@ def nearest_robot(sensors: np.ndarray, robots: np.ndarray) -> np.ndarray:
         Robot index per sensor. Shape (m,) int.
     """
     sensors = np.asarray(sensors, dtype=float)
-    assignment, _ = _nearest_two(sensors[:, 0], sensors[:, 1], np.asarray(robots, dtype=float))
+    assignment, _, _ = _nearest_two(sensors[:, 0], sensors[:, 1], np.asarray(robots, dtype=float))
     return assignment
 
 
@@ -123,11 +124,18 @@ class PartitionTracker:
     Why it is exact: a sensor's *margin* is the distance to its second-nearest robot minus the
     distance to its nearest. Moving robot i by d_i changes its distances by at most d_i, so a
     margin, decided by two different robots, shrinks by at most the sum of the two largest d_i.
-    The tracker adds that sum up over the updates into a *budget* and stores, per sensor,
+    The tracker adds that up over the updates into a *budget* and stores, per sensor,
     ``key = margin + budget`` from the update that last decided it. While ``key - budget``
     exceeds a rounding tolerance the sensor still has a unique nearest robot, the one it had;
     only the other sensors are re-decided, by the brute-force rule. A sensor within rounding of
     a tie is re-decided at every update.
+
+    With many robots one fast robot would spend every sensor's budget, so the budget is kept per
+    *region* of a grid over the sensors, and a region counts (twice) the largest step of the
+    robots in it or in the 8 regions around it, before or after the step. A robot further away
+    is at least ``reach`` (one region's side) from every sensor of the region, so it cannot
+    come nearer than a sensor's nearest robot while ``reach`` minus the nearest distance has
+    not run out either; the stored margin is the smaller of the two. Few robots use one region.
 
     The cell moments (per cell: sum of phi, phi x, phi y, phi |x|^2 with coordinates from
     ``origin``, and the count of positive readings) follow the sensors that changed cell when
@@ -159,8 +167,10 @@ class PartitionTracker:
         #: Robot index per sensor after the last update; read-only, replaced when it changes.
         self.assignment = np.zeros(m, dtype=np.intp)
         self._key = np.zeros(m)
-        self._budget = 0.0
         self._robots: np.ndarray | None = None
+        self._regions = _Regions(sensors, 0)
+        self._budget = np.zeros(1)  # per region
+        self._robot_regions = np.zeros(0, dtype=np.intp)
         self._weights = None if static_readings is None else self._moment_weights(static_readings)
         #: Per cell: sum phi, sum phi x, sum phi y, sum phi |x|^2, count of phi > 0. Shape (n, 5).
         self.moments = np.zeros((0, _N_MOMENTS))
@@ -187,19 +197,36 @@ class PartitionTracker:
         robots = np.array(robots, dtype=float)  # a copy: the next update compares against it
         previous, self._robots = self._robots, robots
         fresh = previous is None or previous.shape != robots.shape
+        regions = self._regions
         if fresh:
+            regions = self._regions = _Regions(self._sensors_xy.T, len(robots))
+            self._budget = np.zeros(regions.count)
             undecided = np.arange(len(self._key))
         else:
             step = robots - previous
             step *= step
-            self._budget += _two_largest_sum(np.sqrt(step[:, 0] + step[:, 1]))
-            undecided = (self._key <= self._budget + self._tol).nonzero()[0]
+            moves = np.sqrt(step[:, 0] + step[:, 1])
+            if regions.count == 1:
+                self._budget += _two_largest_sum(moves)
+                undecided = (self._key <= self._budget[0] + self._tol).nonzero()[0]
+            else:
+                now = regions.of(robots)
+                self._budget += regions.spread(moves, self._robot_regions, now)
+                self._robot_regions = now
+                budget = self._budget[regions.of_sensor]
+                undecided = (self._key <= budget + self._tol).nonzero()[0]
+        if fresh and regions.count > 1:
+            self._robot_regions = regions.of(robots)
         self.last_redecided = len(undecided)
         old = new = moved = undecided[:0]
         if len(undecided):
             sx, sy = self._sensors_xy[:, undecided]
-            new, margin = _nearest_two(sx, sy, robots)
-            self._key[undecided] = margin + self._budget
+            new, margin, nearest = _nearest_two(sx, sy, robots)
+            if regions.count == 1:
+                self._key[undecided] = margin + self._budget[0]
+            else:
+                margin = np.minimum(margin, regions.reach - nearest)
+                self._key[undecided] = margin + self._budget[regions.of_sensor[undecided]]
             old = self.assignment[undecided]
             moved = (new != old).nonzero()[0]
             if len(moved):
@@ -272,6 +299,53 @@ _N_MOMENTS = 5
 _MOMENT_COLUMNS = np.arange(_N_MOMENTS)
 
 
+class _Regions:
+    """A grid of regions over the sensors, for budgets that a far robot does not spend.
+
+    About 2 x 2 cells' worth of robots per region (side ~ 2 / sqrt(n) on the unit square); fewer
+    than 3 x 3 regions is no gain, and then there is one.
+
+    Args:
+        sensors: Shape (m, 2) [m].
+        n: Number of robots.
+    """
+
+    def __init__(self, sensors: np.ndarray, n: int) -> None:
+        side = int(np.sqrt(n) / 2)
+        self.side = side if side >= 3 and len(sensors) else 1
+        self.count = self.side**2
+        self.lo = sensors.min(axis=0) if len(sensors) else np.zeros(2)
+        extent = sensors.max(axis=0) - self.lo if len(sensors) else np.ones(2)
+        self.size = np.maximum(extent, 1e-300) / self.side
+        # A robot two regions away or more (Chebyshev) is at least one region's side away from
+        # every sensor of the region; shaved so that rounding at a region's edge cannot matter.
+        self.reach = float(self.size.min()) * (1.0 - 1e-9)
+        self.of_sensor = self.of(sensors) if self.count > 1 else np.zeros(len(sensors), np.intp)
+
+    def of(self, points: np.ndarray) -> np.ndarray:
+        """Flat region index of each point, points outside taken to the nearest region."""
+        cell = np.floor((points - self.lo) / self.size).astype(np.intp)
+        np.clip(cell, 0, self.side - 1, out=cell)
+        return cell[:, 0] * self.side + cell[:, 1]
+
+    def spread(self, moves: np.ndarray, before: np.ndarray, after: np.ndarray) -> np.ndarray:
+        """Budget increment per region: twice the largest move of a robot in or next to it.
+
+        Args:
+            moves: Each robot's step [m]. Shape (n,).
+            before: Its region before the step. Shape (n,) int.
+            after: Its region after. Shape (n,) int.
+
+        Returns:
+            Shape (count,) [m].
+        """
+        largest = np.zeros(self.count)
+        np.maximum.at(largest, before, moves)
+        np.maximum.at(largest, after, moves)
+        near = maximum_filter(largest.reshape(self.side, self.side), size=3, mode="constant")
+        return 2.0 * near.ravel()
+
+
 def _two_largest_sum(values: np.ndarray) -> float:
     if len(values) < 2:
         return float(values.sum())
@@ -295,8 +369,8 @@ def _cell_moves(old: np.ndarray, new: np.ndarray, weights: np.ndarray, n: int) -
 
 def _nearest_two(
     sx: np.ndarray, sy: np.ndarray, robots: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Nearest robot per sensor (brute-force rule exactly) and the margin to the second nearest.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nearest robot per sensor (brute-force rule exactly), margin and nearest distance.
 
     Args:
         sx: Sensor x. Shape (k,) [m].
@@ -304,12 +378,14 @@ def _nearest_two(
         robots: Shape (n, 2) [m].
 
     Returns:
-        Robot index per sensor (shape (k,) int) and second-nearest minus nearest distance
-        (shape (k,) [m]; inf with one robot, within rounding of 0 on a tie).
+        Robot index per sensor (shape (k,) int); second-nearest minus nearest distance (shape
+        (k,) [m]; inf with one robot, within rounding of 0 on a tie); nearest distance (shape
+        (k,) [m]).
     """
     k, n = len(sx), len(robots)
     if n == 1 or k == 0:
-        return np.zeros(k, dtype=np.intp), np.full(k, np.inf)
+        nearest = np.hypot(sx - robots[0, 0], sy - robots[0, 1]) if n == 1 else np.zeros(0)
+        return np.zeros(k, dtype=np.intp), np.full(k, np.inf), nearest
     if n > _BRUTE_FORCE_MAX_ROBOTS:
         return _nearest_two_kdtree(sx, sy, robots)
     if k > _BLOCK:  # bound the (n, k) scratch arrays
@@ -317,13 +393,13 @@ def _nearest_two(
             _nearest_two_brute_force(sx[i : i + _BLOCK], sy[i : i + _BLOCK], robots)
             for i in range(0, k, _BLOCK)
         ]
-        return np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks])
+        return tuple(np.concatenate([b[part] for b in blocks]) for part in range(3))
     return _nearest_two_brute_force(sx, sy, robots)
 
 
 def _nearest_two_brute_force(
     sx: np.ndarray, sy: np.ndarray, robots: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     # The same operations, in the same order, as _squared_distances, with the robots along
     # axis 0 where numpy reduces fastest: argmin is the brute-force rule bit for bit, the
     # lowest index winning ties.
@@ -334,14 +410,14 @@ def _nearest_two_brute_force(
     d2 += dy
     best = d2.argmin(axis=0)
     columns = np.arange(len(sx))
-    nearest = d2[best, columns]
+    nearest = np.sqrt(d2[best, columns])
     d2[best, columns] = np.inf
-    return best, np.sqrt(d2.min(axis=0)) - np.sqrt(nearest)
+    return best, np.sqrt(d2.min(axis=0)) - nearest, nearest
 
 
 def _nearest_two_kdtree(
     sx: np.ndarray, sy: np.ndarray, robots: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     sensors = np.column_stack([sx, sy])
     dist, idx = cKDTree(robots).query(sensors, k=2)
     assignment = idx[:, 0].astype(np.intp)
@@ -350,7 +426,7 @@ def _nearest_two_kdtree(
     if np.any(near_tie):
         assignment[near_tie] = nearest_robot_brute_force(sensors[near_tie], robots)
         margin[near_tie] = 0.0  # a tracker re-decides it at every update
-    return assignment, margin
+    return assignment, margin, dist[:, 0]
 
 
 def _squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -220,3 +220,21 @@ def test_tracker_sums_moments_afresh_periodically():
         # Incremental updates differ from a fresh sum in the last bits; a refresh removes that.
         matches += np.array_equal(tracker.moments, fresh.moments)
     assert 2 <= matches < 100
+
+
+def test_tracker_follows_robots_across_regions():
+    # 36 robots: the tracker keeps its budgets per region (3 x 3 here). Robot 0 alone in the
+    # lower left, 34 in the upper right; robot 35 walks in from the right, where its steps do
+    # not count for the lower left at first, then leaps back: the sensors it leaves behind and
+    # those it arrives among must be re-decided all the same.
+    rng = np.random.default_rng(9)
+    sensors = grid_sensors(90, 90)
+    cluster = rng.uniform(0.7, 0.95, (34, 2))
+    path = [np.array([x, 0.15]) for x in np.arange(0.95, 0.04, -0.01)]
+    path += [np.array([0.9, 0.9]), np.array([0.1, 0.12]), np.array([0.5, 0.5])]
+    tracker = PartitionTracker(sensors, 1 / 8100, static_readings=np.ones(len(sensors)))
+    for mover in path:
+        robots = np.vstack([[0.15, 0.15], cluster, mover])
+        np.testing.assert_array_equal(
+            tracker.update(robots).assignment, nearest_robot_brute_force(sensors, robots)
+        )
