@@ -137,6 +137,11 @@ class PartitionTracker:
     come nearer than a sensor's nearest robot while ``reach`` minus the nearest distance has
     not run out either; the stored margin is the smaller of the two. Few robots use one region.
 
+    Re-deciding a sensor: up to 32 robots, the brute force over all of them. With more, the
+    sensor's last two nearest robots are measured again first, and only when a third robot
+    could be nearer than both (see :meth:`_decide_by_pairs`) does a KD-tree of the robots
+    decide it; a KD-tree's near-ties go to the brute force.
+
     The cell moments (per cell: sum of phi, phi x, phi y, phi |x|^2 with coordinates from
     ``origin``, and the count of positive readings) follow the sensors that changed cell when
     the readings are static, and are summed afresh when readings come with each update.
@@ -169,8 +174,13 @@ class PartitionTracker:
         self._key = np.zeros(m)
         self._robots: np.ndarray | None = None
         self._regions = _Regions(sensors, 0)
-        self._budget = np.zeros(1)  # per region
+        self._budget = np.zeros(1)  # per region, spent on margins
         self._robot_regions = np.zeros(0, dtype=np.intp)
+        # Many robots only: each sensor's two nearest robots, a floor under the distance of
+        # every other robot (plus the budget at that time), and that floor's own budget.
+        self._pairs: np.ndarray | None = None
+        self._third = np.zeros(0)
+        self._budget_one = np.zeros(1)
         self._weights = None if static_readings is None else self._moment_weights(static_readings)
         #: Per cell: sum phi, sum phi x, sum phi y, sum phi |x|^2, count of phi > 0. Shape (n, 5).
         self.moments = np.zeros((0, _N_MOMENTS))
@@ -197,36 +207,19 @@ class PartitionTracker:
         robots = np.array(robots, dtype=float)  # a copy: the next update compares against it
         previous, self._robots = self._robots, robots
         fresh = previous is None or previous.shape != robots.shape
-        regions = self._regions
         if fresh:
-            regions = self._regions = _Regions(self._sensors_xy.T, len(robots))
-            self._budget = np.zeros(regions.count)
+            self._start(robots)
             undecided = np.arange(len(self._key))
         else:
-            step = robots - previous
-            step *= step
-            moves = np.sqrt(step[:, 0] + step[:, 1])
-            if regions.count == 1:
-                self._budget += _two_largest_sum(moves)
-                undecided = (self._key <= self._budget[0] + self._tol).nonzero()[0]
-            else:
-                now = regions.of(robots)
-                self._budget += regions.spread(moves, self._robot_regions, now)
-                self._robot_regions = now
-                budget = self._budget[regions.of_sensor]
-                undecided = (self._key <= budget + self._tol).nonzero()[0]
-        if fresh and regions.count > 1:
-            self._robot_regions = regions.of(robots)
+            assert previous is not None
+            undecided = self._spend(robots, previous)
         self.last_redecided = len(undecided)
         old = new = moved = undecided[:0]
         if len(undecided):
-            sx, sy = self._sensors_xy[:, undecided]
-            new, margin, nearest = _nearest_two(sx, sy, robots)
-            if regions.count == 1:
-                self._key[undecided] = margin + self._budget[0]
+            if self._pairs is None:
+                new = self._decide(undecided, robots)
             else:
-                margin = np.minimum(margin, regions.reach - nearest)
-                self._key[undecided] = margin + self._budget[regions.of_sensor[undecided]]
+                new = self._decide_by_pairs(undecided, robots)
             old = self.assignment[undecided]
             moved = (new != old).nonzero()[0]
             if len(moved):
@@ -256,6 +249,89 @@ class PartitionTracker:
                 # rounding of the subtractions left, as the stateless partition has.
                 self.moments[self.moments[:, 4] == 0.0] = 0.0
         return self._result(robots)
+
+    def _start(self, robots: np.ndarray) -> None:
+        """Budgets and regions for a new set of robots; every sensor undecided."""
+        n = len(robots)
+        self._regions = _Regions(self._sensors_xy.T, n)
+        self._budget = np.zeros(self._regions.count)
+        self._robot_regions = self._regions.of(robots)
+        if n > _BRUTE_FORCE_MAX_ROBOTS:
+            self._pairs = np.zeros((len(self._key), 2), dtype=np.intp)
+            self._third = np.zeros(len(self._key))
+            self._budget_one = np.zeros(self._regions.count)
+        else:
+            self._pairs = None
+
+    def _spend(self, robots: np.ndarray, previous: np.ndarray) -> np.ndarray:
+        """Add this step to the budgets; return the sensors whose margin may have run out."""
+        regions = self._regions
+        step = robots - previous
+        step *= step
+        moves = np.sqrt(step[:, 0] + step[:, 1])
+        if regions.count == 1:
+            self._budget += _two_largest_sum(moves)
+            if self._pairs is not None:
+                self._budget_one += float(moves.max())
+            return (self._key <= self._budget[0] + self._tol).nonzero()[0]
+        now = regions.of(robots)
+        largest = regions.spread(moves, self._robot_regions, now)
+        self._robot_regions = now
+        self._budget += 2.0 * largest
+        if self._pairs is not None:
+            self._budget_one += largest
+        return (self._key <= self._budget[regions.of_sensor] + self._tol).nonzero()[0]
+
+    def _decide(self, undecided: np.ndarray, robots: np.ndarray) -> np.ndarray:
+        """Nearest robot of these sensors by the brute-force rule; store their keys."""
+        sx, sy = self._sensors_xy[:, undecided]
+        new, margin, nearest = _nearest_two(sx, sy, robots)
+        self._store_keys(undecided, margin, nearest)
+        return new
+
+    def _store_keys(self, sensors: np.ndarray, margin: np.ndarray, nearest: np.ndarray) -> None:
+        regions = self._regions
+        if regions.count == 1:
+            self._key[sensors] = margin + self._budget[0]
+        else:
+            margin = np.minimum(margin, regions.reach - nearest)
+            self._key[sensors] = margin + self._budget[regions.of_sensor[sensors]]
+
+    def _decide_by_pairs(self, undecided: np.ndarray, robots: np.ndarray) -> np.ndarray:
+        """Many robots: settle a sensor between its last two nearest robots when it can.
+
+        Besides its two nearest robots, each sensor keeps a floor under every other robot's
+        distance: the third-nearest distance (capped by ``reach``) less the largest single step
+        of a robot near its region since. While the nearer of the pair, measured now with the
+        brute-force arithmetic, is nearer than that floor, no third robot can be nearest, and
+        the sensor is settled without a search; only the others go to the KD-tree.
+        """
+        assert self._pairs is not None
+        regions = self._regions
+        sx, sy = self._sensors_xy[:, undecided]
+        a, b = self._pairs[undecided, 0], self._pairs[undecided, 1]
+        dx, dy = sx - robots[a, 0], sy - robots[a, 1]
+        da2 = dx * dx + dy * dy
+        dx, dy = sx - robots[b, 0], sy - robots[b, 1]
+        db2 = dx * dx + dy * dy
+        a_first = (da2 < db2) | ((da2 == db2) & (a < b))  # the brute-force rule within the pair
+        near, other = np.where(a_first, a, b), np.where(a_first, b, a)
+        nearest = np.sqrt(np.minimum(da2, db2))
+        budget_one = self._budget_one[regions.of_sensor[undecided]]
+        floor = self._third[undecided] - budget_one
+        margin = np.minimum(np.sqrt(np.maximum(da2, db2)), floor) - nearest
+        unsettled = (floor <= nearest + self._tol).nonzero()[0]
+        if len(unsettled):
+            near[unsettled], other[unsettled], m, d1, d3 = _nearest_three_kdtree(
+                sx[unsettled], sy[unsettled], robots
+            )
+            margin[unsettled], nearest[unsettled] = m, d1
+            self._third[undecided[unsettled]] = (
+                np.minimum(d3, regions.reach) + (budget_one[unsettled])
+            )
+        self._pairs[undecided, 0], self._pairs[undecided, 1] = near, other
+        self._store_keys(undecided, margin, nearest)
+        return near
 
     def information_uncertainty(self, robots: np.ndarray) -> float:
         """H1 (eq. 2 times Delta A) of the last update, from the cell moments in O(n).
@@ -319,7 +395,7 @@ class _Regions:
         self.size = np.maximum(extent, 1e-300) / self.side
         # A robot two regions away or more (Chebyshev) is at least one region's side away from
         # every sensor of the region; shaved so that rounding at a region's edge cannot matter.
-        self.reach = float(self.size.min()) * (1.0 - 1e-9)
+        self.reach = float(self.size.min()) * (1.0 - 1e-9) if self.count > 1 else np.inf
         self.of_sensor = self.of(sensors) if self.count > 1 else np.zeros(len(sensors), np.intp)
 
     def of(self, points: np.ndarray) -> np.ndarray:
@@ -329,7 +405,7 @@ class _Regions:
         return cell[:, 0] * self.side + cell[:, 1]
 
     def spread(self, moves: np.ndarray, before: np.ndarray, after: np.ndarray) -> np.ndarray:
-        """Budget increment per region: twice the largest move of a robot in or next to it.
+        """Largest step of a robot in or next to each region, before or after the step.
 
         Args:
             moves: Each robot's step [m]. Shape (n,).
@@ -343,7 +419,7 @@ class _Regions:
         np.maximum.at(largest, before, moves)
         np.maximum.at(largest, after, moves)
         near = maximum_filter(largest.reshape(self.side, self.side), size=3, mode="constant")
-        return 2.0 * near.ravel()
+        return near.ravel()
 
 
 def _two_largest_sum(values: np.ndarray) -> float:
@@ -427,6 +503,26 @@ def _nearest_two_kdtree(
         assignment[near_tie] = nearest_robot_brute_force(sensors[near_tie], robots)
         margin[near_tie] = 0.0  # a tracker re-decides it at every update
     return assignment, margin, dist[:, 0]
+
+
+def _nearest_three_kdtree(
+    sx: np.ndarray, sy: np.ndarray, robots: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Nearest robot (brute-force rule exactly), the second, margin, nearest and third distance.
+
+    Needs at least 3 robots. Shapes (k,) each.
+    """
+    sensors = np.column_stack([sx, sy])
+    dist, idx = cKDTree(robots).query(sensors, k=3)
+    first, second = idx[:, 0].astype(np.intp), idx[:, 1].astype(np.intp)
+    margin = dist[:, 1] - dist[:, 0]
+    near_tie = margin <= _TIE_RTOL * (1.0 + dist[:, 1])
+    if np.any(near_tie):
+        decided = nearest_robot_brute_force(sensors[near_tie], robots)
+        second[near_tie] = np.where(first[near_tie] == decided, second[near_tie], first[near_tie])
+        first[near_tie] = decided
+        margin[near_tie] = 0.0  # a tracker re-decides it at every update
+    return first, second, margin, dist[:, 0], dist[:, 2]
 
 
 def _squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -77,7 +77,7 @@ def _walk(rng, n, ticks):
         yield robots.copy()
 
 
-@pytest.mark.parametrize("n", [1, 3, 12, 40])
+@pytest.mark.parametrize("n", [1, 3, 12, 33, 40])  # 33: pairs, one region; 40: 3 x 3
 def test_tracker_equals_brute_force_at_every_tick(n):
     rng = np.random.default_rng(10 + n)
     sensors = grid_sensors(64, 64)
