@@ -129,7 +129,7 @@ def test_cvt_exact_converges_to_exact_centroids(exact_run):
         s.field.threshold,
     )
     distance = np.linalg.norm(final.centroids - result.positions_final, axis=1)
-    assert distance.mean() < 0.001
+    assert distance.mean() < 0.005  # the convergence criterion of the discrete run
     assert result.mean_centroid_distance[0] > 0.05  # it came from far away
 
 
