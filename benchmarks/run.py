@@ -182,7 +182,7 @@ def bench_ticks(
     return out
 
 
-def tick_benchmarks(tick_counts: dict[str, int], whole_run: bool) -> dict:
+def tick_benchmarks(tick_counts: dict[str, int], repeats: dict[str, int], whole_run: bool) -> dict:
     scenario = load_scenario(PAPER_CVT)
     log("control ticks: recording paper-static-cvt's trajectory ...")
     trajectory = paper_trajectory(scenario)
@@ -198,7 +198,18 @@ def tick_benchmarks(tick_counts: dict[str, int], whole_run: bool) -> dict:
 
         ticks = tick_counts[label]
         whole = len(trajectory) - 1 if whole_run and n == scenario.robots.count else 0
-        detail = bench_ticks(source(), grid, ticks, moving=False, run_ticks=whole)
+        # The same ticks again from a fresh tracker, an odd number of times: the repeat with
+        # the middle median reports, so one burst of load on a shared machine does not.
+        runs = [
+            bench_ticks(source(), grid, ticks, moving=False, run_ticks=whole)
+            for _ in range(repeats[label])
+        ]
+        detail = {**sorted(runs, key=lambda r: r["median"])[len(runs) // 2], "repeats": len(runs)}
+        if whole:
+            detail["whole_run"] = {
+                "median": statistics.median(r["whole_run"]["median"] for r in runs),
+                "ticks": whole,
+            }
         moving = bench_ticks(source(), grid, max(5, ticks // 5), moving=True)
         detail["moving_sources"] = {k: moving[k] for k in ("median", "p90", "ticks")}
         report[label] = detail
@@ -302,7 +313,10 @@ def main(argv: list[str] | None = None) -> int:
 
     info = machine()
     report: dict = {}
-    details = tick_benchmarks(tick_counts, whole_run=not args.quick)
+    tick_repeats = {"12x1e4": 5, "100x1e5": 3, "1000x1e6": 1}
+    if args.quick:
+        tick_repeats = {"12x1e4": 1, "100x1e5": 1, "1000x1e6": 1}
+    details = tick_benchmarks(tick_counts, tick_repeats, whole_run=not args.quick)
     report["control_tick_ms"] = {label: d["median"] for label, d in details.items()}
     report["control_tick_detail"] = details
     log("physics step ...")
@@ -327,7 +341,12 @@ def main(argv: list[str] | None = None) -> int:
     }
     info["loadavg_end"] = list(os.getloadavg())
     report["machine"] = info
-    report["settings"] = {"repeats": repeats, "ticks": tick_counts, "quick": args.quick}
+    report["settings"] = {
+        "repeats": repeats,
+        "ticks": tick_counts,
+        "tick_repeats": tick_repeats,
+        "quick": args.quick,
+    }
     print(json.dumps(report, indent=2))
     return 0
 
