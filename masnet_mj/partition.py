@@ -469,7 +469,8 @@ def _nearest_two(
             _nearest_two_brute_force(sx[i : i + _BLOCK], sy[i : i + _BLOCK], robots)
             for i in range(0, k, _BLOCK)
         ]
-        return tuple(np.concatenate([b[part] for b in blocks]) for part in range(3))
+        assignment, margin, nearest = (np.concatenate(part) for part in zip(*blocks, strict=True))
+        return assignment, margin, nearest
     return _nearest_two_brute_force(sx, sy, robots)
 
 

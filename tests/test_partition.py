@@ -19,8 +19,8 @@ ROBOT_COUNTS = (1, 2, 12, 32, 33, 100)
 @pytest.mark.parametrize("n", ROBOT_COUNTS)
 def test_nearest_robot_equals_brute_force_on_random_cases(n):
     rng = np.random.default_rng(n)
-    for _ in range(5):
-        sensors = rng.uniform(0, 1, (3000, 2))
+    for count in (1, 500, 9000):  # 9000: more than one block of the brute force
+        sensors = rng.uniform(0, 1, (count, 2))
         robots = rng.uniform(0, 1, (n, 2))
         np.testing.assert_array_equal(
             nearest_robot(sensors, robots), nearest_robot_brute_force(sensors, robots)
