@@ -35,13 +35,15 @@ def test_tie_between_two_robots_goes_to_the_lower_index():
 
 
 @pytest.mark.parametrize("extra", [0, 40])  # 40 far robots push it onto the KD-tree path
-def test_tie_among_four_robots_goes_to_the_lowest_index(extra):
-    square = np.array([[0.75, 0.5], [0.5, 0.75], [0.25, 0.5], [0.5, 0.25]])
+@pytest.mark.parametrize("ways", [3, 4])
+def test_tie_among_three_or_four_robots_goes_to_the_lowest_index(extra, ways):
+    # Robots on a circle of radius 0.25 around the sensor, dyadic: the distances tie exactly.
+    square = np.array([[0.75, 0.5], [0.5, 0.75], [0.25, 0.5], [0.5, 0.25]])[:ways]
     far = np.column_stack([np.linspace(0.0, 1.0, extra), np.full(extra, 0.995)])
     sensor = np.array([[0.5, 0.5]])
     for order in ([0, 1, 2, 3], [3, 2, 1, 0], [2, 0, 3, 1]):
-        robots = np.concatenate([far, square[order]])
-        tied = extra + np.arange(4)
+        robots = np.concatenate([far, square[[i for i in order if i < ways]]])
+        tied = extra + np.arange(ways)
         assert nearest_robot(sensor, robots)[0] == tied.min()
         assert nearest_robot_brute_force(sensor, robots)[0] == tied.min()
 
