@@ -210,6 +210,7 @@ class Recorder:
         self._trail_len = np.zeros(self.n, dtype=int)
         self._trail_logged: np.ndarray | None = None
         self._assignment_logged: np.ndarray | None = None
+        self._assignment_seen: np.ndarray | None = None
         self._rows: list[tuple[int, float, float, float, float, int, np.ndarray]] = []
         self._series_sent = dict.fromkeys(_SERIES, 0)
         self._log_static(scenario_text)
@@ -361,7 +362,7 @@ class Recorder:
                     draw_order=_Z_SEGMENTS,
                 ),
             )
-        neighbours = self.log_cells(positions)
+        neighbours = self.log_cells(positions, state.cells)
         # The final measurement has no policy step and so no links of its own: the cells'
         # neighbours are the same rule on the same positions.
         temporary = state.temporary_links if state.targets is not None else neighbours
@@ -432,6 +433,11 @@ class Recorder:
         Args:
             assignment: Robot index per sensor. Shape (m,) int.
         """
+        # The partition tracker hands out the same read-only array until a sensor changes
+        # cell: the identity test skips the comparison on most frames.
+        if assignment is self._assignment_seen:
+            return
+        self._assignment_seen = assignment
         if self._assignment_logged is not None and np.array_equal(
             assignment, self._assignment_logged
         ):
@@ -441,21 +447,30 @@ class Recorder:
             "arena/sensors", rr.Points2D.from_fields(class_ids=assignment.astype(np.uint16))
         )
 
-    def log_cells(self, positions: np.ndarray) -> np.ndarray:
-        """Exact Voronoi cells clipped to the arena; returns their neighbour pairs."""
-        try:
-            vor = bounded_voronoi(positions, ARENA_SIZE)
-        except ValueError:  # coincident robots: no diagram this frame
-            return np.zeros((0, 2), dtype=np.intp)
-        closed = np.concatenate([np.concatenate([cell, cell[:1]]) for cell in vor.cells])
-        lengths = np.array([len(cell) + 1 for cell in vor.cells])
+    def log_cells(self, positions: np.ndarray, cells: list[np.ndarray] | None) -> np.ndarray:
+        """Exact Voronoi cells clipped to the arena; returns their neighbour pairs.
+
+        Args:
+            positions: Robot positions. Shape (n, 2) [m].
+            cells: The tick's own cells when it computed them (consensus, cvt-exact); the
+                diagram is computed here otherwise (its neighbours are then returned).
+        """
+        neighbours = np.zeros((0, 2), dtype=np.intp)
+        if cells is None:
+            try:
+                vor = bounded_voronoi(positions, ARENA_SIZE)
+            except ValueError:  # coincident robots: no diagram this frame
+                return neighbours
+            cells, neighbours = vor.cells, vor.neighbours
+        closed = np.concatenate([np.concatenate([cell, cell[:1]]) for cell in cells])
+        lengths = np.array([len(cell) + 1 for cell in cells])
         self.rec.log(
             "arena/cells",
             rr.LineStrips2D(
                 _strips(closed, lengths), radii=0.0018, colors=self.colors, draw_order=_Z_CELLS
             ),
         )
-        return vor.neighbours
+        return neighbours
 
     def log_links(self, positions: np.ndarray, temporary: np.ndarray) -> None:
         """Eternal and temporary links between the robots' current positions."""

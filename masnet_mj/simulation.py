@@ -9,6 +9,8 @@ a :class:`TickState` per tick and never change the run.
 
 from __future__ import annotations
 
+import signal
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -51,6 +53,8 @@ class TickState(NamedTuple):
         targets: The policy's targets, modes and leaders (None on the final measurement).
         reference: What the PD law tracks: positions and velocities, each shape (n, 2).
         temporary_links: Voronoi-neighbour pairs used this tick (consensus). Shape (p, 2) int.
+        cells: The robots' exact Voronoi cells clipped to the arena, when the tick computed
+            them (consensus, cvt-exact), else None. Each shape (k, 2) [m].
         h1: Information uncertainty H1.
         h2: Workload imbalance H2.
         mean_centroid_distance: Mean |p_i* - p_i| [m].
@@ -68,6 +72,7 @@ class TickState(NamedTuple):
     targets: policy.Targets | None
     reference: Reference
     temporary_links: np.ndarray
+    cells: list[np.ndarray] | None
     h1: float
     h2: float
     mean_centroid_distance: float
@@ -204,7 +209,8 @@ class Simulation:
             progress: Show a progress bar on stderr (only when it is a terminal).
 
         Returns:
-            The result; ``interrupted`` is True if KeyboardInterrupt stopped the loop.
+            The result; ``interrupted`` is True if Ctrl-C stopped the loop. The first Ctrl-C
+            ends the run after the current tick; a second one at once.
         """
         s, world, n = self.scenario, self.world, self.n
         sources = make_source_motion(
@@ -249,6 +255,7 @@ class Simulation:
         interrupted = False
         started = time.perf_counter()
         tick = 0
+        stop = _StopRequest()
         try:
             for tick in range(n_ticks + 1):
                 final = tick == n_ticks
@@ -266,6 +273,11 @@ class Simulation:
                 for observe in observers:
                     observe(state)
                 if final:
+                    break
+                if stop.requested:
+                    # Stop between ticks: the last row, the observers' last frame and the
+                    # final positions all describe the same state.
+                    interrupted = True
                     break
                 assert state.targets is not None
                 solve_ms.append(state.reference.solve_ms)
@@ -286,9 +298,10 @@ class Simulation:
                     world.set_sources(sources.positions)
                 if bar is not None:
                     bar.update(1)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt:  # a second Ctrl-C, or no handler outside the main thread
             interrupted = True
         finally:
+            stop.release()
             if bar is not None:
                 bar.close()
         wall = time.perf_counter() - started
@@ -350,13 +363,15 @@ class Simulation:
             )
             part = self._tracker.update(positions, readings)
         temporary = np.zeros((0, 2), dtype=np.intp)
+        cells: list[np.ndarray] | None = None
         targets: policy.Targets | None = None
         if final:
             reference = Reference(part.centroids, np.zeros_like(positions), False, 0.0)
         else:
             if s.policy.algorithm == "consensus":
                 # Temporary links: robots whose Voronoi cells share a boundary this tick.
-                temporary = bounded_voronoi(positions, ARENA_SIZE).neighbours
+                diagram = bounded_voronoi(positions, ARENA_SIZE)
+                temporary, cells = diagram.neighbours, diagram.cells
                 adjacency = graph.adjacency(self.n, self.eternal_links, temporary)
                 targets = policy.consensus_targets(
                     positions,
@@ -369,7 +384,7 @@ class Simulation:
             elif s.policy.algorithm == "cvt-exact":
                 # The baseline of the paper's [18]: exact cells and integrated centroids from the
                 # known density; the sensors' partition above only measures H1 and H2.
-                cells = exact_partition(
+                exact = exact_partition(
                     positions,
                     sources.positions,
                     self.amplitudes,
@@ -377,7 +392,8 @@ class Simulation:
                     s.field.threshold,
                     ARENA_SIZE,
                 )
-                targets = policy.cvt_targets(cells.centroids)
+                cells = exact.cells
+                targets = policy.cvt_targets(exact.centroids)
             else:
                 targets = policy.cvt_targets(part.centroids)
             reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
@@ -393,12 +409,37 @@ class Simulation:
             targets=targets,
             reference=reference,
             temporary_links=temporary,
+            cells=cells,
             h1=self._tracker.information_uncertainty(positions),
             h2=metrics.workload_imbalance(part.masses),
             mean_centroid_distance=metrics.mean_centroid_distance(positions, part.centroids),
             min_pair_distance=metrics.min_pair_distance(positions),
             robot_contacts=world.contact_count,
         )
+
+
+class _StopRequest:
+    """Turns the first Ctrl-C (SIGINT) into a request to stop at the end of the current tick.
+
+    A second Ctrl-C raises KeyboardInterrupt at once, as usual. Signal handlers can only be
+    installed from the main thread; elsewhere this does nothing and Ctrl-C raises as usual.
+    """
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: Any = None
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self.requested = True
+        signal.signal(signal.SIGINT, self._previous)
+
+    def release(self) -> None:
+        """Put the previous handler back."""
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
 
 
 def make_reference_filter(scenario: Scenario, world: World) -> ReferenceFilter:

@@ -45,7 +45,9 @@ def test_run_writes_summary_and_metrics(tmp_path, scenario_dir, capsys):
     assert summary["sim_time_s"] == 2.0
     assert len(summary["positions_final"]) == 12 and len(summary["sources_final"]) == 4
     for name in ("summary.json", "metrics.csv"):
-        assert (out / name).stat().st_mode & 0o044 == 0o044  # readable by others, like a plain write
+        assert (
+            out / name
+        ).stat().st_mode & 0o044 == 0o044  # readable by others, like a plain write
     rows = list(csv.DictReader((out / "metrics.csv").open()))
     assert len(rows) == 101  # one per 50 Hz tick plus the final state
     assert list(rows[0])[:5] == ["t", "h1", "h2", "mean_centroid_distance", "workload_00"]

@@ -67,3 +67,27 @@ def test_robots_stay_in_arena(paper_runs):
     for _, result in paper_runs.values():
         assert np.all((result.positions_final > 0.0) & (result.positions_final < 1.0))
         assert result.warnings == []
+
+
+def test_ctrl_c_stops_at_the_end_of_a_tick(scenario_dir):
+    import os
+    import signal
+
+    from masnet_mj.scenario import load_scenario
+    from masnet_mj.simulation import Simulation
+
+    seen = []
+
+    def interrupt_at_tick_10(state):
+        seen.append(state)
+        if state.tick == 10:
+            os.kill(os.getpid(), signal.SIGINT)  # delivered inside the observer, mid-tick
+
+    sim = Simulation(load_scenario(scenario_dir / "paper-static-consensus.toml", duration=2.0))
+    result = sim.run(observers=[interrupt_at_tick_10])
+    assert result.interrupted
+    assert len(result.times) == 11 and result.times[-1] == 10 / 50
+    # the last row, the last observed state and the final positions are one state
+    np.testing.assert_array_equal(result.positions_final, seen[-1].positions)
+    assert result.h2[-1] == seen[-1].h2
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
