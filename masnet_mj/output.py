@@ -29,13 +29,7 @@ def check_writable(out_dir: Path) -> None:
     path = out_dir.resolve()
     if path.exists() and not path.is_dir():
         raise OutputError(f"{out_dir}: exists and is not a folder")
-    probe = path
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir():
-        raise OutputError(f"{out_dir}: {probe} is not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise OutputError(f"{out_dir}: {probe} is not writable")
+    _check_creatable(out_dir, path)
 
 
 def check_file_writable(path: Path) -> None:
@@ -54,13 +48,18 @@ def check_file_writable(path: Path) -> None:
         if not os.access(resolved, os.W_OK):
             raise OutputError(f"{path}: is not writable")
         return
-    probe = resolved.parent
+    _check_creatable(path, resolved.parent)
+
+
+def _check_creatable(shown: Path, folder: Path) -> None:
+    """``folder`` exists as a writable folder, or its nearest existing ancestor is one."""
+    probe = folder
     while not probe.exists():
         probe = probe.parent
     if not probe.is_dir():
-        raise OutputError(f"{path}: {probe} is not a folder")
+        raise OutputError(f"{shown}: {probe} is not a folder")
     if not os.access(probe, os.W_OK | os.X_OK):
-        raise OutputError(f"{path}: {probe} is not writable")
+        raise OutputError(f"{shown}: {probe} is not writable")
 
 
 def write_atomic(path: Path, text: str) -> None:
