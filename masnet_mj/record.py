@@ -8,7 +8,8 @@ control rate. It only reads the state, so a recorded run is the same run as an u
 Timelines: ``sim_time`` (a duration, tick / control rate) and ``tick`` (the control tick).
 
 Entity paths (arena entities in arena coordinates [m]; a static transform at ``arena`` turns
-the viewer's y-down 2D space so that y points up, as in the paper's figures):
+the viewer's y-down 2D space so that y points up, as in the paper's figures). Styling that never
+changes (radii, fixed colours, draw order) is logged once, static; frames carry only what moves:
 
     arena                   static  the y-up transform
     arena/boundary          static  LineStrips2D: the square (0, 1)^2
@@ -19,7 +20,8 @@ the viewer's y-down 2D space so that y points up, as in the paper's figures):
                                     a sensor changes robot
     arena/sources                   Points2D, labelled source_00, ...
     arena/robots                    Points2D with the hull radius, labelled robot_00, ...,
-                                    coloured by mode (CVT blue, encroach orange)
+                                    coloured by mode (CVT blue, encroach orange); the
+                                    colours re-logged only when a mode changes
     arena/trails                    LineStrips2D: each robot's path so far, a vertex every
                                     TRAIL_STEP travelled, re-logged when a trail grows
     arena/centroids                 Points2D: p_i*
@@ -138,11 +140,6 @@ def heat_colors(values: np.ndarray, s0: float, vmax: float) -> np.ndarray:
     return rgb
 
 
-def _segments(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Two-point strips from a[k] to b[k]. Shape (k, 2, 2)."""
-    return np.stack([a, b], axis=1)
-
-
 # The Arrow type of a batch of 2D line strips, taken from Rerun itself.
 _STRIPS_TYPE = rr.components.LineStrip2DBatch([[[0.0, 0.0], [1.0, 1.0]]]).as_arrow_array().type
 
@@ -159,6 +156,16 @@ def _strips(points: np.ndarray, lengths: np.ndarray) -> pa.Array:
     np.cumsum(lengths, out=offsets[1:])
     vertices = pa.FixedSizeListArray.from_arrays(flat, type=_STRIPS_TYPE.value_type)
     return pa.ListArray.from_arrays(pa.array(offsets), vertices, type=_STRIPS_TYPE)
+
+
+def _segments(a: np.ndarray, b: np.ndarray) -> pa.Array:
+    """Two-point strips from a[k] to b[k], as line strips (see :func:`_strips`).
+
+    Args:
+        a: Start points. Shape (k, 2) [m].
+        b: End points. Shape (k, 2) [m].
+    """
+    return _strips(np.stack([a, b], axis=1).reshape(-1, 2), np.full(len(a), 2))
 
 
 class Recorder:
@@ -206,6 +213,7 @@ class Recorder:
         self._field_sources: np.ndarray | None = None
         self._last_slot = -1
         self._modes = np.zeros(self.n, dtype=int)
+        self._modes_logged: np.ndarray | None = None
         self._trail = np.zeros((self.n, 256, 2))
         self._trail_len = np.zeros(self.n, dtype=int)
         self._trail_logged: np.ndarray | None = None
@@ -257,26 +265,62 @@ class Recorder:
             static=True,
         )
         source_names = [f"source_{j:02d}" for j in range(len(scenario.sources.positions))]
+        # The styling that never changes is logged once here, so that a frame sends only what
+        # moved: Rerun's Python-side conversion of each component, not the bytes, is what a
+        # frame costs. (A static component hides temporal ones of the same name, so the mode
+        # colours, which change, are never static.)
         rec.log(
             "arena/sources",
             rr.Points2D.from_fields(
-                labels=source_names, colors=[[230, 40, 30]] * len(source_names), radii=0.012
+                labels=source_names,
+                colors=[[230, 40, 30]] * len(source_names),
+                radii=0.012,
+                draw_order=_Z_SOURCES,
             ),
             static=True,
         )
         rec.log(
             "arena/robots",
-            rr.Points2D.from_fields(labels=self.names, radii=sim.world.hull_radius),
+            rr.Points2D.from_fields(
+                labels=self.names, radii=sim.world.hull_radius, draw_order=_Z_ROBOTS
+            ),
+            static=True,
+        )
+        rec.log(
+            "arena/centroids",
+            rr.Points2D.from_fields(radii=0.006, colors=self.colors, draw_order=_Z_MARKS),
+            static=True,
+        )
+        rec.log(
+            "arena/targets",
+            rr.Points2D.from_fields(radii=0.004, colors=[[255, 255, 255]], draw_order=_Z_MARKS),
+            static=True,
+        )
+        rec.log(
+            "arena/target_segments",
+            rr.LineStrips2D.from_fields(radii=0.0015, draw_order=_Z_SEGMENTS),
+            static=True,
+        )
+        rec.log(
+            "arena/trails",
+            rr.LineStrips2D.from_fields(radii=0.0015, colors=self.colors, draw_order=_Z_TRAILS),
+            static=True,
+        )
+        rec.log(
+            "arena/cells",
+            rr.LineStrips2D.from_fields(radii=0.0018, colors=self.colors, draw_order=_Z_CELLS),
             static=True,
         )
         rec.log(
             "arena/links/eternal",
-            rr.LineStrips2D.from_fields(colors=[[240, 240, 240]], radii=0.0035),
+            rr.LineStrips2D.from_fields(
+                colors=[[240, 240, 240]], radii=0.0035, draw_order=_Z_LINKS
+            ),
             static=True,
         )
         rec.log(
             "arena/links/temporary",
-            rr.LineStrips2D.from_fields(colors=[[255, 215, 0]], radii=0.0012),
+            rr.LineStrips2D.from_fields(colors=[[255, 215, 0]], radii=0.0012, draw_order=_Z_LINKS),
             static=True,
         )
         edges = [(self.names[i], self.names[j]) for i, j in sim.eternal_links]
@@ -333,34 +377,15 @@ class Recorder:
         positions = state.positions
         self.log_field(state.sources)
         self.log_robots(positions)
-        rec.log(
-            "arena/sources",
-            rr.Points2D(state.sources, draw_order=_Z_SOURCES),
-        )
+        rec.log("arena/sources", rr.Points2D.from_fields(positions=state.sources))
         self.log_discrete_cells(state.partition.assignment)
-        rec.log(
-            "arena/centroids",
-            rr.Points2D(
-                state.partition.centroids,
-                radii=0.006,
-                colors=self.colors,
-                draw_order=_Z_MARKS,
-            ),
-        )
+        rec.log("arena/centroids", rr.Points2D.from_fields(positions=state.partition.centroids))
         if state.targets is not None:
             targets = state.targets.positions
-            rec.log(
-                "arena/targets",
-                rr.Points2D(targets, radii=0.004, colors=[[255, 255, 255]], draw_order=_Z_MARKS),
-            )
+            rec.log("arena/targets", rr.Points2D.from_fields(positions=targets))
             rec.log(
                 "arena/target_segments",
-                rr.LineStrips2D(
-                    _segments(positions, targets),
-                    radii=0.0015,
-                    colors=MODE_COLORS[self._modes],
-                    draw_order=_Z_SEGMENTS,
-                ),
+                rr.LineStrips2D.from_fields(strips=_segments(positions, targets)),
             )
         neighbours = self.log_cells(positions, state.cells)
         # The final measurement has no policy step and so no links of its own: the cells'
@@ -405,12 +430,14 @@ class Recorder:
         )
 
     def log_robots(self, positions: np.ndarray) -> None:
-        """Robots coloured by mode, and their trails."""
+        """Robots coloured by mode (the colours only when a mode changed), and their trails."""
         rec = self.rec
-        rec.log(
-            "arena/robots",
-            rr.Points2D(positions, colors=MODE_COLORS[self._modes], draw_order=_Z_ROBOTS),
-        )
+        rec.log("arena/robots", rr.Points2D.from_fields(positions=positions))
+        if self._modes_logged is None or not np.array_equal(self._modes, self._modes_logged):
+            self._modes_logged = self._modes.copy()
+            colors = MODE_COLORS[self._modes]
+            rec.log("arena/robots", rr.Points2D.from_fields(colors=colors))
+            rec.log("arena/target_segments", rr.LineStrips2D.from_fields(colors=colors))
         # Trails change only when one gains a vertex. Their ends lag the robots by less than
         # TRAIL_STEP, which is under the hull radius: the gap is hidden beneath the robot.
         if self._trail_logged is not None and np.array_equal(self._trail_len, self._trail_logged):
@@ -419,12 +446,7 @@ class Recorder:
         keep = np.arange(self._trail.shape[1])[None, :] < self._trail_len[:, None]
         rec.log(
             "arena/trails",
-            rr.LineStrips2D(
-                _strips(self._trail[keep], self._trail_len),
-                radii=0.0015,
-                colors=self.colors,
-                draw_order=_Z_TRAILS,
-            ),
+            rr.LineStrips2D.from_fields(strips=_strips(self._trail[keep], self._trail_len)),
         )
 
     def log_discrete_cells(self, assignment: np.ndarray) -> None:
@@ -464,12 +486,7 @@ class Recorder:
             cells, neighbours = vor.cells, vor.neighbours
         closed = np.concatenate([np.concatenate([cell, cell[:1]]) for cell in cells])
         lengths = np.array([len(cell) + 1 for cell in cells])
-        self.rec.log(
-            "arena/cells",
-            rr.LineStrips2D(
-                _strips(closed, lengths), radii=0.0018, colors=self.colors, draw_order=_Z_CELLS
-            ),
-        )
+        self.rec.log("arena/cells", rr.LineStrips2D.from_fields(strips=_strips(closed, lengths)))
         return neighbours
 
     def log_links(self, positions: np.ndarray, temporary: np.ndarray) -> None:
@@ -479,16 +496,15 @@ class Recorder:
         eternal = self.sim.eternal_links
         self.rec.log(
             "arena/links/eternal",
-            rr.LineStrips2D(
-                _segments(positions[eternal[:, 0]], positions[eternal[:, 1]]), draw_order=_Z_LINKS
+            rr.LineStrips2D.from_fields(
+                strips=_segments(positions[eternal[:, 0]], positions[eternal[:, 1]])
             ),
         )
         temporary = np.asarray(temporary, dtype=np.intp).reshape(-1, 2)
         self.rec.log(
             "arena/links/temporary",
-            rr.LineStrips2D(
-                _segments(positions[temporary[:, 0]], positions[temporary[:, 1]]),
-                draw_order=_Z_LINKS,
+            rr.LineStrips2D.from_fields(
+                strips=_segments(positions[temporary[:, 0]], positions[temporary[:, 1]])
             ),
         )
 

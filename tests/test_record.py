@@ -230,6 +230,15 @@ def test_sensor_classes_are_nearest_robot_at_every_logged_tick(recorded: dict) -
         np.testing.assert_array_equal(np.array(ids)[clear], nearest[clear])
 
 
+def test_styling_is_logged_once_and_frames_carry_only_what_moves(recorded: dict) -> None:
+    rec: Recording = recorded["recording"]
+    for entity in ("/arena/robots", "/arena/centroids", "/arena/cells", "/arena/trails"):
+        static_columns = {n for b in rec.static[entity] for n in b.schema.names}
+        assert any(n.endswith(":draw_order") for n in static_columns), entity
+        temporal_columns = {n for b in rec.temporal[entity] for n in b.schema.names}
+        assert not any(n.endswith((":draw_order", ":radii")) for n in temporal_columns), entity
+
+
 def test_trails_start_at_the_start_and_end_under_the_robot(recorded: dict) -> None:
     rec: Recording = recorded["recording"]
     robot_ticks, _, positions = rec.rows("/arena/robots", "Points2D:positions")
@@ -348,10 +357,10 @@ def small_scenario(duration: float = 1.0):
     return load_scenario(DYNAMIC, ["sensors.grid=[30, 30]"], duration=duration)
 
 
-def record_small(path: Path, hz: float, frames=None) -> None:
+def record_small(path: Path, hz: float, frames=None, duration: float = 1.0) -> None:
     from masnet_mj.simulation import Simulation
 
-    sim = Simulation(small_scenario())
+    sim = Simulation(small_scenario(duration))
     recorder = record.Recorder(sim, record.open_stream(rrd=path), hz=hz, frames=frames)
     sim.run(observers=[recorder])
     recorder.close()
@@ -364,6 +373,24 @@ def test_logging_rate_sets_frame_count_independent_of_control_rate(
     record_small(tmp_path / "run.rrd", hz)
     ticks, _, _ = Recording(tmp_path / "run.rrd").rows("/arena/robots", "Points2D:positions")
     assert len(ticks) == frames  # 1 s at 50 Hz control: at most one frame per tick
+
+
+def test_robot_colours_show_the_encroaching_count_at_every_logged_tick(tmp_path: Path) -> None:
+    # The mode colours are logged only when a mode changes: the latest ones at each frame must
+    # still colour as many robots orange as the encroaching series counts. 6 s is long enough
+    # here for robots to leave encroach mode.
+    record_small(tmp_path / "run.rrd", HZ, duration=6.0)
+    rec = Recording(tmp_path / "run.rrd")
+    robot_ticks, _, _ = rec.rows("/arena/robots", "Points2D:positions")
+    color_ticks, _, colors = rec.rows("/arena/robots", "Points2D:colors")
+    assert color_ticks[0] == 0 and 1 < len(color_ticks) < len(robot_ticks)
+    r, g, b = (int(c) for c in record.MODE_COLORS[1])
+    orange = (r << 24) | (g << 16) | (b << 8) | 0xFF  # Rerun packs colours as RGBA u32
+    shown = [sum(c == orange for c in row) for row in latest_at(color_ticks, colors, robot_ticks)]
+    ticks, counts = rec.scalars("/metrics/encroaching")
+    np.testing.assert_array_equal(ticks, robot_ticks)
+    np.testing.assert_array_equal(shown, counts[:, 0])
+    assert len(np.unique(counts)) > 1
 
 
 def test_logging_rate_must_be_positive(tmp_path: Path) -> None:
