@@ -168,6 +168,22 @@ def _segments(a: np.ndarray, b: np.ndarray) -> pa.Array:
     return _strips(np.stack([a, b], axis=1).reshape(-1, 2), np.full(len(a), 2))
 
 
+# Per-frame data is logged as bare component batches: building an archetype (from_fields
+# walks every field) costs more in Python than the conversion itself, on every log call.
+_POSITIONS = rr.Points2D.descriptor_positions()
+_STRIPS = rr.LineStrips2D.descriptor_strips()
+
+
+def _points(positions: np.ndarray) -> list[rr.DescribedComponentBatch]:
+    """The positions component of Points2D. positions: Shape (k, 2) [m]."""
+    return [rr.components.Position2DBatch(positions).described(_POSITIONS)]
+
+
+def _line_strips(strips: pa.Array) -> list[rr.DescribedComponentBatch]:
+    """The strips component of LineStrips2D, from :func:`_strips` or :func:`_segments`."""
+    return [rr.components.LineStrip2DBatch(strips).described(_STRIPS)]
+
+
 class Recorder:
     """Logs a run to a Rerun recording stream; pass it to ``Simulation.run(observers=[...])``.
 
@@ -377,15 +393,15 @@ class Recorder:
         positions = state.positions
         self.log_field(state.sources)
         self.log_robots(positions)
-        rec.log("arena/sources", rr.Points2D.from_fields(positions=state.sources))
+        rec.log("arena/sources", _points(state.sources))
         self.log_discrete_cells(state.partition.assignment)
-        rec.log("arena/centroids", rr.Points2D.from_fields(positions=state.partition.centroids))
+        rec.log("arena/centroids", _points(state.partition.centroids))
         if state.targets is not None:
             targets = state.targets.positions
-            rec.log("arena/targets", rr.Points2D.from_fields(positions=targets))
+            rec.log("arena/targets", _points(targets))
             rec.log(
                 "arena/target_segments",
-                rr.LineStrips2D.from_fields(strips=_segments(positions, targets)),
+                _line_strips(_segments(positions, targets)),
             )
         neighbours = self.log_cells(positions, state.cells)
         # The final measurement has no policy step and so no links of its own: the cells'
@@ -432,7 +448,7 @@ class Recorder:
     def log_robots(self, positions: np.ndarray) -> None:
         """Robots coloured by mode (the colours only when a mode changed), and their trails."""
         rec = self.rec
-        rec.log("arena/robots", rr.Points2D.from_fields(positions=positions))
+        rec.log("arena/robots", _points(positions))
         if self._modes_logged is None or not np.array_equal(self._modes, self._modes_logged):
             self._modes_logged = self._modes.copy()
             colors = MODE_COLORS[self._modes]
@@ -446,7 +462,7 @@ class Recorder:
         keep = np.arange(self._trail.shape[1])[None, :] < self._trail_len[:, None]
         rec.log(
             "arena/trails",
-            rr.LineStrips2D.from_fields(strips=_strips(self._trail[keep], self._trail_len)),
+            _line_strips(_strips(self._trail[keep], self._trail_len)),
         )
 
     def log_discrete_cells(self, assignment: np.ndarray) -> None:
@@ -486,7 +502,7 @@ class Recorder:
             cells, neighbours = vor.cells, vor.neighbours
         closed = np.concatenate([np.concatenate([cell, cell[:1]]) for cell in cells])
         lengths = np.array([len(cell) + 1 for cell in cells])
-        self.rec.log("arena/cells", rr.LineStrips2D.from_fields(strips=_strips(closed, lengths)))
+        self.rec.log("arena/cells", _line_strips(_strips(closed, lengths)))
         return neighbours
 
     def log_links(self, positions: np.ndarray, temporary: np.ndarray) -> None:
@@ -496,16 +512,12 @@ class Recorder:
         eternal = self.sim.eternal_links
         self.rec.log(
             "arena/links/eternal",
-            rr.LineStrips2D.from_fields(
-                strips=_segments(positions[eternal[:, 0]], positions[eternal[:, 1]])
-            ),
+            _line_strips(_segments(positions[eternal[:, 0]], positions[eternal[:, 1]])),
         )
         temporary = np.asarray(temporary, dtype=np.intp).reshape(-1, 2)
         self.rec.log(
             "arena/links/temporary",
-            rr.LineStrips2D.from_fields(
-                strips=_segments(positions[temporary[:, 0]], positions[temporary[:, 1]])
-            ),
+            _line_strips(_segments(positions[temporary[:, 0]], positions[temporary[:, 1]])),
         )
 
     def _extend_trails(self, positions: np.ndarray) -> None:
