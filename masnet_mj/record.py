@@ -120,6 +120,18 @@ def robot_colors(n: int) -> np.ndarray:
     return _PALETTE[np.arange(n) % len(_PALETTE)]
 
 
+def _viridis_lut(levels: int) -> np.ndarray:
+    """Viridis, interpolated linearly between its stops, at evenly spaced levels. (levels, 3)."""
+    u = np.linspace(0.0, len(_VIRIDIS) - 1, levels)
+    lo = np.minimum(u.astype(int), len(_VIRIDIS) - 2)
+    frac = (u - lo)[:, None]
+    return (_VIRIDIS[lo] * (1.0 - frac) + _VIRIDIS[lo + 1] * frac).round().astype(np.uint8)
+
+
+# 256 levels: finer than the 8-bit colour channels, so the heat map shows no banding.
+_HEAT_LUT = _viridis_lut(256)
+
+
 def heat_colors(values: np.ndarray, s0: float, vmax: float) -> np.ndarray:
     """Colour-map densities: viridis over [s0, vmax], grey below the threshold s0.
 
@@ -132,10 +144,9 @@ def heat_colors(values: np.ndarray, s0: float, vmax: float) -> np.ndarray:
         RGB colours. Shape (..., 3) uint8.
     """
     span = max(vmax - s0, 1e-12)
-    u = np.clip((values - s0) / span, 0.0, 1.0) * (len(_VIRIDIS) - 1)
-    lo = np.minimum(u.astype(int), len(_VIRIDIS) - 2)
-    frac = (u - lo)[..., None]
-    rgb = (_VIRIDIS[lo] * (1.0 - frac) + _VIRIDIS[lo + 1] * frac).round().astype(np.uint8)
+    top = len(_HEAT_LUT) - 1
+    level = np.clip((values - s0) * (top / span) + 0.5, 0.0, top).astype(np.intp)
+    rgb = _HEAT_LUT[level]
     rgb[values < s0] = BELOW_THRESHOLD_COLOR
     return rgb
 
