@@ -6,6 +6,11 @@ the median wall times of the loop, their ratio (the target is at most 1.5), the 
 process CPU times (Rerun encodes and writes on its own threads) and the size of the ``.rrd``.
 The recorded timing includes closing the recording (flushing it to disk).
 
+It also replays the ticks of one unrecorded run into a recorder, without the simulation, and
+reports the recorder's cost per logged frame (process CPU time, so Rerun's threads included,
+and the closing flush): a figure that the noise of a shared machine disturbs far less than
+the ratio of two whole runs.
+
     python benchmarks/recording_overhead.py [--duration S] [--repeats N] [--hz HZ]
 
 Without ``--duration`` the scenario's own duration (60 s simulated) is used.
@@ -25,7 +30,7 @@ from pathlib import Path
 
 from masnet_mj import record
 from masnet_mj.scenario import Scenario, load_scenario
-from masnet_mj.simulation import Simulation
+from masnet_mj.simulation import Simulation, TickState
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -50,6 +55,35 @@ def timed_run(scenario: Scenario, rrd: Path | None, hz: float) -> tuple[float, f
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
+class _CountingRecorder(record.Recorder):
+    """A recorder that counts the frames it logs."""
+
+    logged = 0
+
+    def log_tick(self, state: TickState) -> None:
+        self.logged += 1
+        super().log_tick(state)
+
+
+def recorder_cost(scenario: Scenario, rrd: Path, hz: float, repeats: int) -> tuple[float, int]:
+    """Median process CPU time [s] per logged frame of a recorder fed one run's ticks, and the
+    number of frames."""
+    sim = Simulation(scenario)
+    states: list[TickState] = []
+    sim.run(observers=[states.append])
+    costs, frames = [], 0
+    for _ in range(repeats):
+        stream = record.open_stream(rrd=rrd, name=scenario.name, layout=record.blueprint())
+        recorder = _CountingRecorder(sim, stream, hz=hz)
+        cpu = time.process_time()
+        for state in states:
+            recorder(state)
+        recorder.close()
+        frames = recorder.logged
+        costs.append((time.process_time() - cpu) / frames)
+    return statistics.median(costs), frames
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -69,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
             plain.append(timed_run(scenario, None, args.hz))
             recorded.append(timed_run(scenario, rrd, args.hz))
         size = rrd.stat().st_size
+        per_frame, frames = recorder_cost(scenario, rrd, args.hz, args.repeats)
     median_plain = statistics.median(w for w, _ in plain)
     median_recorded = statistics.median(w for w, _ in recorded)
     cpu_plain = statistics.median(c for _, c in plain)
@@ -87,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
         "cpu_ratio": round(cpu_recorded / cpu_plain, 3),
         "rrd_bytes": size,
         "rrd_mib": round(size / 2**20, 2),
+        "recorder_ms_per_frame": round(per_frame * 1e3, 3),
+        "frames": frames,
         "machine": f"{platform.machine()}, {os.cpu_count()} cores, Python {sys.version.split()[0]}",
     }
     print(json.dumps(report, indent=2))
