@@ -27,6 +27,9 @@ if TYPE_CHECKING:
 
 #: The QP solver mink hands its problem to; a dependency of the package.
 SOLVER = "daqp"
+#: solve_ik's Levenberg-Marquardt damping on every dof (mink's default, passed explicitly
+#: because the closed form of :class:`_SeparableStep` depends on it).
+DAMPING = 1e-12
 
 
 class Reference(NamedTuple):
@@ -112,6 +115,211 @@ class _ActivePairs(mink.Limit):
         return mink.Constraint(G=G[active], h=h[active])
 
 
+class _SeparableStep:
+    """mink's IK step in closed form, whenever no collision row binds.
+
+    For robots on two slide joints each, mink's QP (as :class:`MinkSafety` builds it) is
+
+        min_dq  sum_k (w_k + damping) dq_k^2 / 2 - w_k alpha_k e_k dq_k
+        s.t.    lo_k <= dq_k <= hi_k,   G dq <= h,
+
+    over the displacement dq = v dt, one k per slide joint: the centre site's translation
+    Jacobian is the identity on the robot's own two joints and zero elsewhere, so each
+    FrameTask (position cost c, weight w = c^2, no LM damping) adds w alpha (target - site)
+    to one dof only; ``damping`` is solve_ik's Levenberg-Marquardt term; lo and hi are
+    VelocityLimit's -+ max_speed dt and ConfigurationLimit's gain (range end - q); G dq <= h are
+    the collision rows. Without the rows the problem is separable, and its optimum is
+    dq* = clip(w alpha e / (w + damping), lo, hi). If dq* also satisfies every collision row, it
+    is feasible for the full problem and optimal for a relaxation of it, hence the full problem's
+    (unique, the objective being strictly convex) optimum. Otherwise :meth:`solve` returns None
+    and the caller solves the QP.
+
+    The rows are mink 1.3's for sphere hulls (CollisionAvoidanceLimit with mj_geomDistance):
+    for a pair (a, b) at centre distance d_c, gap d = d_c - r_a - r_b < detection distance and
+    unit normal n from a to b, n . (dq_a - dq_b) <= gain (d - min_distance) / dt, or <= 0 once
+    d <= min_distance. Pairs out of range have no row.
+    """
+
+    #: A pair counts as in range up to this far beyond the detection distance [m], and a row as
+    #: satisfied only with this much to spare [m of dq]: far above the rounding of the two
+    #: computations (1e-16), so that the closed form is never taken where mink's own rows would
+    #: disagree with it. Near-ties fall back to the QP, which gives the same answer anyway.
+    RANGE_SLACK = 1e-9
+    ROW_SLACK = 1e-12
+
+    def __init__(
+        self,
+        qpos_adr: np.ndarray,
+        site_offset: np.ndarray,
+        weight: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        step_limit: np.ndarray,
+        configuration_gain: float,
+        pairs: np.ndarray,
+        hull_centre_offset: np.ndarray,
+        radius_sum: np.ndarray,
+        collision_gain: float,
+        min_distance: float,
+        detection_distance: float,
+        dt: float,
+    ) -> None:
+        self.qpos_adr = qpos_adr
+        self.site_offset = site_offset
+        self.task_scale = weight / (weight + DAMPING)
+        self.lower, self.upper = lower, upper
+        self.step_limit = step_limit
+        self.configuration_gain = configuration_gain
+        self.first, self.second = pairs[:, 0], pairs[:, 1]
+        self.hull_centre_offset = hull_centre_offset
+        self.radius_sum = radius_sum
+        self.collision_gain = collision_gain
+        self.min_distance = min_distance
+        self.detection_distance = detection_distance
+        self.dt = dt
+
+    @classmethod
+    def build(
+        cls, layer: MinkSafety, model: mujoco.MjModel, hull_geoms: np.ndarray, min_distance: float
+    ) -> _SeparableStep | None:
+        """The closed form of this layer's QP, or None when the scene is not of that shape.
+
+        It applies when every joint of the model is a slide joint (so Jacobians and orientations
+        do not depend on q), each robot's two joints are all the dofs it moves, its centre site's
+        translation Jacobian is the identity on them and its frame is aligned with the world
+        (mink's task Jacobian is in the site frame), the tasks have no LM damping, and the
+        hulls are spheres.
+        """
+        import mujoco
+
+        n = len(layer.qpos_adr)
+        dofs = layer.dof_adr
+        slide = mujoco.mjtJoint.mjJNT_SLIDE
+        if model.nv != 2 * n or not np.all(model.jnt_type == slide):
+            return None
+        if any(task.lm_damping != 0.0 for task in layer.tasks):
+            return None
+        data = layer.configuration.data
+        layer.configuration.update(layer._q)
+        jacp = np.empty((3, model.nv))
+        for i, site in enumerate(layer._site_ids):
+            mujoco.mj_jacSite(model, data, jacp, None, site)
+            expected = np.zeros((3, model.nv))
+            expected[0, dofs[i, 0]] = expected[1, dofs[i, 1]] = 1.0
+            if not np.array_equal(jacp, expected):
+                return None
+            if not np.allclose(data.site_xmat[site], np.eye(3).ravel(), rtol=0.0, atol=1e-15):
+                return None
+        hulls = np.asarray(hull_geoms, dtype=int)
+        if not np.all(model.geom_type[hulls] == mujoco.mjtGeom.mjGEOM_SPHERE):
+            return None
+
+        q = data.qpos[layer.qpos_adr]
+        site_offset = data.site_xpos[layer._site_ids, :2] - q
+        # The hull centres in 3-D relative to (q, 0): mj_geomDistance measures in 3-D.
+        hull_centre_offset = data.geom_xpos[hulls].copy()
+        hull_centre_offset[:, :2] -= q
+        costs = np.array([task.cost[:2] for task in layer.tasks])
+        configuration_limit, velocity_limit = layer.limits[0], layer.limits[1]
+        assert isinstance(configuration_limit, mink.ConfigurationLimit)
+        assert isinstance(velocity_limit, mink.VelocityLimit)
+        lower = configuration_limit.lower[layer.qpos_adr]
+        upper = configuration_limit.upper[layer.qpos_adr]
+        step_limit = np.full(model.nv, np.inf)
+        step_limit[velocity_limit.indices] = velocity_limit.limit * layer.dt
+        if n > 1:
+            collision_limit = layer.limits[2]
+            assert isinstance(collision_limit, _ActivePairs)
+            collision = collision_limit.limit
+            robot_of_geom = {int(g): i for i, g in enumerate(hulls)}
+            # mink's own pair list, in its (lower geom id, higher geom id) order, so that the
+            # rows are its rows; a pair with a non-hull geom would have rows this does not know.
+            if any(
+                a not in robot_of_geom or b not in robot_of_geom for a, b in collision.geom_id_pairs
+            ):
+                return None
+            pairs = np.array(
+                [(robot_of_geom[a], robot_of_geom[b]) for a, b in collision.geom_id_pairs],
+                dtype=int,
+            ).reshape(-1, 2)
+            radius = model.geom_size[hulls, 0]
+            radius_sum = radius[pairs[:, 0]] + radius[pairs[:, 1]]
+            collision_gain = collision.gain
+            detection_distance = collision.collision_detection_distance
+            relaxation = collision.bound_relaxation
+            if relaxation != 0.0 or collision.minimum_distance_from_collisions != min_distance:
+                return None
+        else:
+            pairs = np.zeros((0, 2), dtype=int)
+            radius_sum = np.zeros(0)
+            collision_gain, detection_distance = 1.0, 0.0
+        return cls(
+            qpos_adr=layer.qpos_adr,
+            site_offset=site_offset,
+            weight=costs**2,
+            lower=lower,
+            upper=upper,
+            step_limit=step_limit[dofs],
+            configuration_gain=configuration_limit.gain,
+            pairs=pairs,
+            hull_centre_offset=hull_centre_offset,
+            radius_sum=radius_sum,
+            collision_gain=collision_gain,
+            min_distance=min_distance,
+            detection_distance=detection_distance,
+            dt=layer.dt,
+        )
+
+    def solve(
+        self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
+    ) -> np.ndarray | None:
+        """The QP's velocity, if no collision row binds; else None.
+
+        Args:
+            positions: Robot positions p (the slide joints' qpos). Shape (n, 2) [m].
+            targets: The tasks' targets. Shape (n, 2) [m].
+            alpha: Task gain per robot. Shape (n,).
+
+        Returns:
+            The velocity v = dq / dt per robot, shape (n, 2) [m/s], or None when the closed
+            form is not the QP's optimum (or cannot be trusted: non-finite input, a box that is
+            empty, hulls that overlap).
+        """
+        error = targets - (positions + self.site_offset)
+        step = self.task_scale * alpha[:, None] * error
+        gain = self.configuration_gain
+        lo = np.maximum(-self.step_limit, -gain * (positions - self.lower))
+        hi = np.minimum(self.step_limit, gain * (self.upper - positions))
+        # An empty box (a robot pushed beyond its joint range) makes the QP infeasible: mink
+        # reports that itself.
+        if not (np.all(lo <= hi) and np.all(np.isfinite(step))):
+            return None
+        step = np.clip(step, lo, hi)
+        if len(self.first):
+            centres = self.hull_centre_offset.copy()
+            centres[:, :2] += positions
+            offset = centres[self.second] - centres[self.first]
+            centre_distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
+            gap = centre_distance - self.radius_sum
+            near = gap < self.detection_distance + self.RANGE_SLACK
+            if near.any():
+                gap = gap[near]
+                # Touching or overlapping hulls: mink's normal flips or is undefined there.
+                if np.any(gap <= 0.0):
+                    return None
+                normal = offset[near, :2] / centre_distance[near, None]
+                relative = step[self.first[near]] - step[self.second[near]]
+                closing = np.einsum("ij,ij->i", normal, relative)
+                room = np.where(
+                    gap > self.min_distance,
+                    self.collision_gain * (gap - self.min_distance) / self.dt,
+                    0.0,
+                )
+                if np.any(closing > room - self.ROW_SLACK):
+                    return None
+        return step / self.dt
+
+
 class MinkSafety(ReferenceFilter):
     """Collision-free, bounded, speed-limited references from one mink IK step per tick.
 
@@ -140,6 +348,8 @@ class MinkSafety(ReferenceFilter):
         kp: PD proportional gain of eq. 8 [1/s^2].
         kd: PD derivative gain of eq. 8 [1/s]; must be positive, since the PD law follows the
             reference velocity through it.
+        fast_path: Try the closed-form step of :class:`_SeparableStep` before the QP (same
+            result; off only to measure or test the full solve).
 
     Raises:
         MasnetError: If the QP solver is not installed or kd is not positive.
@@ -158,6 +368,7 @@ class MinkSafety(ReferenceFilter):
         min_distance: float,
         kp: float,
         kd: float,
+        fast_path: bool = True,
     ) -> None:
         if SOLVER not in qpsolvers.available_solvers:
             raise MasnetError(
@@ -226,6 +437,15 @@ class MinkSafety(ReferenceFilter):
             )
             self.limits.append(_ActivePairs(collision))
 
+        #: Whether :meth:`filter` tries the closed form before the QP; a scene it does not apply
+        #: to (see :meth:`_SeparableStep.applies`) always takes the QP.
+        self.fast_path = fast_path
+        self._separable = _SeparableStep.build(self, model, hull_geoms, min_distance)
+        #: Ticks solved by the closed form, and by mink's QP (the fast path's checks failed or
+        #: it is off), since construction.
+        self.fast_solves = 0
+        self.qp_solves = 0
+
     def approach_fraction(self, gains: np.ndarray) -> np.ndarray:
         """mink's task gain alpha per robot: the fraction of the error closed per period.
 
@@ -256,6 +476,17 @@ class MinkSafety(ReferenceFilter):
             gains: The policy's factor on kp per robot. Shape (n,).
         """
         started = time.perf_counter()
+        if self.fast_path and self._separable is not None:
+            fast = self._separable.solve(positions, targets, self.approach_fraction(gains))
+            if fast is not None:
+                self.fast_solves += 1
+                return Reference(
+                    positions=positions + fast * self.dt,
+                    velocities=fast,
+                    failed=False,
+                    solve_ms=_ms_since(started),
+                )
+        self.qp_solves += 1
         try:
             v = self._solve(positions, targets, gains)
         except (mink.MinkError, qpsolvers.QPError, ValueError, np.linalg.LinAlgError):
@@ -280,7 +511,9 @@ class MinkSafety(ReferenceFilter):
         ):
             task.set_target(mink.SE3.from_translation(np.array([target[0], target[1], z])))
             task.gain = float(alpha)
-        v = mink.solve_ik(configuration, self.tasks, self.dt, SOLVER, limits=self.limits)
+        v = mink.solve_ik(
+            configuration, self.tasks, self.dt, SOLVER, damping=DAMPING, limits=self.limits
+        )
         return v[self.dof_adr]
 
 

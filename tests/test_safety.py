@@ -113,6 +113,130 @@ def test_pair_inside_min_distance_may_part_but_not_close() -> None:
 
 
 # --------------------------------------------------------------------------------------------
+# The closed form: the QP's own answer whenever no collision row binds, and only then.
+
+
+def random_layout(rng: np.random.Generator, n: int, box: float, gap: float) -> np.ndarray:
+    """n centres in [0.02, 0.02 + box]^2, every two at least HULL_DIAMETER + gap apart."""
+    positions: list[np.ndarray] = []
+    while len(positions) < n:
+        c = rng.uniform(0.02, 0.02 + box, 2)
+        if all(np.linalg.norm(c - q) >= HULL_DIAMETER + gap for q in positions):
+            positions.append(c)
+    return np.array(positions)
+
+
+def both_ways(
+    layer: safety.MinkSafety, p: np.ndarray, targets: np.ndarray, gains: np.ndarray
+) -> tuple[safety.Reference, safety.Reference, bool]:
+    """The reference with the fast path, the QP's, and whether the fast path was taken."""
+    layer.fast_path = True
+    before = layer.fast_solves
+    fast = layer.filter(p, np.zeros_like(p), targets, gains)
+    taken = layer.fast_solves == before + 1
+    layer.fast_path = False
+    qp = layer.filter(p, np.zeros_like(p), targets, gains)
+    layer.fast_path = True
+    return fast, qp, taken
+
+
+def layout_case(case: str, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Positions and targets of one random configuration of a kind. Shapes (n, 2) [m]."""
+    lo, hi = ROBOT_RADIUS, 1.0 - ROBOT_RADIUS
+    if case == "far-apart":  # every pair beyond the detection distance, near targets
+        p = random_layout(rng, 6, 0.96, 0.2)
+        return p, p + rng.normal(0.0, 0.01, p.shape)
+    if case == "near-walls":  # each on a wall (some just beyond its range), target beyond it
+        while True:
+            p = random_layout(rng, 6, 0.96, 0.0)
+            targets = rng.uniform(0.0, 1.0, p.shape)
+            axis = rng.integers(0, 2, len(p))
+            rows = np.arange(len(p))
+            upper_side = p[rows, axis] > 0.5
+            offset = rng.uniform(-1e-4, 0.01, len(p))
+            p[rows, axis] = np.where(upper_side, hi - offset, lo + offset)
+            targets[rows, axis] = np.where(upper_side, 1.2, -0.2)
+            centre_distance = np.linalg.norm(p[:, None] - p[None], axis=-1) + np.eye(len(p))
+            if centre_distance.min() > 0.12:  # beyond the detection distance: a wall case only
+                return p, targets
+    if case == "speed-cap":  # far targets: the velocity box binds, pairs out of range
+        p = random_layout(rng, 6, 0.96, 0.2)
+        return p, rng.uniform(0.0, 1.0, p.shape)
+    if case == "packed":  # the paper's start box: pairs in range, targets pulling them together
+        p = random_layout(rng, 8, 0.2, 0.005)
+        return p, p[rng.permutation(len(p))]
+    if case == "packed-gentle":  # pairs in range, small moves: rows checked, most not binding
+        p = random_layout(rng, 8, 0.2, 0.005)
+        return p, p + rng.normal(0.0, 0.001, p.shape)
+    raise AssertionError(case)
+
+
+@pytest.mark.parametrize(
+    "case", ["far-apart", "near-walls", "speed-cap", "packed", "packed-gentle"]
+)
+def test_fast_path_equals_the_qp(case: str) -> None:
+    rng = np.random.default_rng([SEED, 4])
+    taken = 0
+    trials = 40
+    for _ in range(trials):
+        p, targets = layout_case(case, rng)
+        layer = mink_filter(mink_scenario(np.clip(p, 0.02, 0.98).tolist()))
+        gains = rng.choice([1.0, 0.8, 0.3], len(p))
+        fast, qp, fast_taken = both_ways(layer, p, targets, gains)
+        assert fast.failed == qp.failed
+        np.testing.assert_allclose(fast.velocities, qp.velocities, rtol=0.0, atol=1e-8)
+        np.testing.assert_allclose(fast.positions, qp.positions, rtol=0.0, atol=1e-8 * layer.dt)
+        taken += fast_taken
+    if case == "packed":
+        # Targets across the pack bind collision rows nearly always: the QP must answer.
+        assert taken < trials // 2
+    elif case == "packed-gentle":
+        # Rows in range are evaluated, and both outcomes occur.
+        assert 0 < taken < trials
+    else:
+        assert taken == trials
+
+
+def test_fast_path_is_refused_where_a_collision_row_binds() -> None:
+    p = np.array([[0.40, 0.5], [0.46, 0.5]])
+    layer = mink_filter(mink_scenario(p.tolist()))
+    fast, qp, taken = both_ways(layer, p, p[::-1].copy(), np.ones(2))
+    assert not taken
+    assert layer.qp_solves == 2
+    # The relaxed optimum (each robot at the speed cap toward the other) is not what the QP
+    # gives: the row binds, and the reference closes only as the gap allows.
+    assert qp.velocities[0, 0] - qp.velocities[1, 0] < 2 * 0.1 - 1e-3
+    np.testing.assert_allclose(fast.velocities, qp.velocities, atol=1e-8)
+
+
+def test_every_reference_of_a_run_is_the_qps() -> None:
+    scenario = load_scenario(SCENARIOS / "paper-static-consensus.toml", duration=8.0)
+    sim = Simulation(scenario)
+    layer = sim.safety
+    assert isinstance(layer, safety.MinkSafety)
+    check = make_reference_filter(scenario, sim.world)
+    assert isinstance(check, safety.MinkSafety)
+    check.fast_path = False
+    differences: list[float] = []
+
+    def compare(state: Any) -> None:
+        if state.targets is None:
+            return
+        qp = check.filter(
+            state.positions, state.velocities, state.targets.positions, state.targets.gains
+        )
+        assert qp.failed == state.reference.failed
+        differences.append(float(np.max(np.abs(qp.velocities - state.reference.velocities))))
+
+    sim.run(observers=[compare])
+    assert len(differences) == scenario.n_ticks
+    assert max(differences) <= 1e-8
+    # Both branches ran: rows bind in the packed start, not once the robots have spread.
+    assert layer.fast_solves > 0 and layer.qp_solves > 0
+    assert layer.fast_solves + layer.qp_solves == scenario.n_ticks
+
+
+# --------------------------------------------------------------------------------------------
 # Failures.
 
 
@@ -126,6 +250,7 @@ def test_failed_solve_holds_position(monkeypatch: pytest.MonkeyPatch, error: Exc
         raise error
 
     layer = mink_filter(mink_scenario([[0.3, 0.3], [0.6, 0.6]]))
+    layer.fast_path = False  # the closed form never fails; this is the QP's failure handling
     monkeypatch.setattr(mink, "solve_ik", fail)
     p = np.array([[0.3, 0.3], [0.6, 0.6]])
     ref = layer.filter(p, np.ones_like(p), np.array([[0.9, 0.9], [0.1, 0.1]]), np.ones(2))
@@ -137,6 +262,7 @@ def test_failed_solve_holds_position(monkeypatch: pytest.MonkeyPatch, error: Exc
 
 def test_non_finite_solution_holds_position(monkeypatch: pytest.MonkeyPatch) -> None:
     layer = mink_filter(mink_scenario([[0.3, 0.3], [0.6, 0.6]]))
+    layer.fast_path = False
     nv = layer.configuration.model.nv
     monkeypatch.setattr(mink, "solve_ik", lambda *a, **k: np.full(nv, np.nan))
     p = np.array([[0.3, 0.3], [0.6, 0.6]])
@@ -152,6 +278,8 @@ def test_failed_solves_are_counted_and_robots_stay_put(monkeypatch: pytest.Monke
     monkeypatch.setattr(mink, "solve_ik", fail)
     scenario = load_scenario(SCENARIOS / "paper-static-cvt.toml", duration=0.2)
     sim = Simulation(scenario)
+    assert isinstance(sim.safety, safety.MinkSafety)
+    sim.safety.fast_path = False
     result = sim.run()
     summary = result.summary()
     assert summary["safety_failures"] == scenario.n_ticks
