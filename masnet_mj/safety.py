@@ -157,7 +157,6 @@ class _SeparableStep:
         step_limit: np.ndarray,
         configuration_gain: float,
         pairs: np.ndarray,
-        hull_centre_offset: np.ndarray,
         radius_sum: np.ndarray,
         collision_gain: float,
         min_distance: float,
@@ -171,12 +170,17 @@ class _SeparableStep:
         self.step_limit = step_limit
         self.configuration_gain = configuration_gain
         self.first, self.second = pairs[:, 0], pairs[:, 1]
-        self.hull_centre_offset = hull_centre_offset
         self.radius_sum = radius_sum
         self.collision_gain = collision_gain
         self.min_distance = min_distance
         self.detection_distance = detection_distance
         self.dt = dt
+        # Folded constants of solve().
+        self.lowest_step = -step_limit
+        self.lower_scaled = configuration_gain * lower
+        self.upper_scaled = configuration_gain * upper
+        self.row_scale = collision_gain / dt
+        self.near_centre_distance = radius_sum + detection_distance + self.RANGE_SLACK
 
     @classmethod
     def build(
@@ -216,9 +220,12 @@ class _SeparableStep:
 
         q = data.qpos[layer.qpos_adr]
         site_offset = data.site_xpos[layer._site_ids, :2] - q
-        # The hull centres in 3-D relative to (q, 0): mj_geomDistance measures in 3-D.
+        # mj_geomDistance measures between hull centres in 3-D; with every hull at the same
+        # offset from its robot's (q, 0), that is the distance between the positions.
         hull_centre_offset = data.geom_xpos[hulls].copy()
         hull_centre_offset[:, :2] -= q
+        if not np.all(hull_centre_offset == hull_centre_offset[0]):
+            return None
         costs = np.array([task.cost[:2] for task in layer.tasks])
         configuration_limit, velocity_limit = layer.limits[0], layer.limits[1]
         assert isinstance(configuration_limit, mink.ConfigurationLimit)
@@ -262,7 +269,6 @@ class _SeparableStep:
             step_limit=step_limit[dofs],
             configuration_gain=configuration_limit.gain,
             pairs=pairs,
-            hull_centre_offset=hull_centre_offset,
             radius_sum=radius_sum,
             collision_gain=collision_gain,
             min_distance=min_distance,
@@ -285,37 +291,34 @@ class _SeparableStep:
             form is not the QP's optimum (or cannot be trusted: non-finite input, a box that is
             empty, hulls that overlap).
         """
-        error = targets - (positions + self.site_offset)
-        step = self.task_scale * alpha[:, None] * error
-        gain = self.configuration_gain
-        lo = np.maximum(-self.step_limit, -gain * (positions - self.lower))
-        hi = np.minimum(self.step_limit, gain * (self.upper - positions))
+        # About 25 numpy calls on (n, 2) arrays, each costing its call overhead more than its
+        # arithmetic: constants are folded in __init__ and pair rows are formed only in range.
+        step = self.task_scale * alpha[:, None] * (targets - positions - self.site_offset)
+        if not np.isfinite(step).all():
+            return None
+        scaled = self.configuration_gain * positions
+        lo = np.maximum(self.lowest_step, self.lower_scaled - scaled)
+        hi = np.minimum(self.step_limit, self.upper_scaled - scaled)
         # An empty box (a robot pushed beyond its joint range) makes the QP infeasible: mink
         # reports that itself.
-        if not (np.all(lo <= hi) and np.all(np.isfinite(step))):
+        if (lo > hi).any():
             return None
         step = np.clip(step, lo, hi)
         if len(self.first):
-            centres = self.hull_centre_offset.copy()
-            centres[:, :2] += positions
-            offset = centres[self.second] - centres[self.first]
+            offset = positions[self.second] - positions[self.first]
             centre_distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
-            gap = centre_distance - self.radius_sum
-            near = gap < self.detection_distance + self.RANGE_SLACK
-            if near.any():
-                gap = gap[near]
+            near = np.flatnonzero(centre_distance < self.near_centre_distance)
+            if near.size:
+                centre_distance = centre_distance[near]
+                gap = centre_distance - self.radius_sum[near]
                 # Touching or overlapping hulls: mink's normal flips or is undefined there.
-                if np.any(gap <= 0.0):
+                if (gap <= 0.0).any():
                     return None
-                normal = offset[near, :2] / centre_distance[near, None]
                 relative = step[self.first[near]] - step[self.second[near]]
-                closing = np.einsum("ij,ij->i", normal, relative)
-                room = np.where(
-                    gap > self.min_distance,
-                    self.collision_gain * (gap - self.min_distance) / self.dt,
-                    0.0,
-                )
-                if np.any(closing > room - self.ROW_SLACK):
+                closing = np.einsum("ij,ij->i", offset[near], relative) / centre_distance
+                # gain (gap - min_distance) / dt beyond min_distance, 0 within it.
+                room = np.maximum(self.row_scale * (gap - self.min_distance), 0.0)
+                if (closing > room - self.ROW_SLACK).any():
                     return None
         return step / self.dt
 
