@@ -333,7 +333,8 @@ class MinkSafety(ReferenceFilter):
     :class:`mink.VelocityLimit` (``max_speed`` on each slide joint) and a
     :class:`mink.CollisionAvoidanceLimit` over every robot-robot pair of hulls, which keeps
     ``min_distance`` between hull surfaces. The QP gives a velocity v over one control period
-    dt; the reference is r = p + v dt with reference velocity v.
+    dt; the reference is r = p + v dt with reference velocity v. Where no collision row binds,
+    :class:`_SeparableStep` gives that QP's solution in closed form and the QP is skipped.
 
     How the limits are tuned is derived from the PD law that tracks the reference, so that the
     layer needs no further keys (see :meth:`approach_fraction`, :attr:`approach_rate` and
