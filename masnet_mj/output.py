@@ -88,7 +88,7 @@ def metrics_csv(result: RunResult) -> str:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     n = result.workloads.shape[1]
-    columns = result.extra_columns()
+    columns = result.series
     writer.writerow(
         ["t", "h1", "h2", "mean_centroid_distance"]
         + [f"workload_{i:02d}" for i in range(n)]

@@ -31,7 +31,6 @@ from masnet_mj.world import World, robot_prefix
 # Independent random streams, one per concern, all derived from the scenario seed: changing
 # one concern's use of randomness never shifts another's draws.
 _STREAM_ROBOTS, _STREAM_SENSORS, _STREAM_NOISE, _STREAM_SOURCES, _STREAM_POLICY = range(5)
-_STREAM_GRAPH = 5
 
 
 def stream(seed: int, stream_id: int) -> np.random.Generator:
@@ -118,10 +117,6 @@ class RunResult:
     warnings: list[str] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
     series: dict[str, np.ndarray] = field(default_factory=dict)
-
-    def extra_columns(self) -> dict[str, np.ndarray]:
-        """Further per-row series for ``metrics.csv``, each shape (T,)."""
-        return self.series
 
     def summary(self) -> dict[str, Any]:
         """The ``summary.json`` document."""
