@@ -67,6 +67,26 @@ def masnet(*args: str, **kwargs) -> subprocess.CompletedProcess[str]:
     )
 
 
+def rendered_run(
+    rrd: Path, out: Path, duration: str, grid: str, env: dict[str, str]
+) -> subprocess.CompletedProcess[str]:
+    """A short recorded run of the dynamic scenario with --render, under the given environment."""
+    return masnet(
+        "run",
+        str(DYNAMIC),
+        "--duration",
+        duration,
+        "--set",
+        grid,
+        "--out",
+        str(out),
+        "--rrd",
+        str(rrd),
+        "--render",
+        env=env,
+    )
+
+
 def rrd_verify(path: Path) -> subprocess.CompletedProcess[str]:
     """``rerun rrd verify`` from the CLI that ships with rerun-sdk."""
     return subprocess.run(
@@ -419,20 +439,7 @@ def test_render_logs_one_top_down_frame_per_logged_tick(tmp_path: Path) -> None:
     rrd, out = tmp_path / "run.rrd", tmp_path / "out"
     # Headless and MUJOCO_GL unset: the command line must pick a backend itself.
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "MUJOCO_GL")}
-    done = masnet(
-        "run",
-        str(DYNAMIC),
-        "--duration",
-        "0.5",
-        "--set",
-        "sensors.grid=[30, 30]",
-        "--out",
-        str(out),
-        "--rrd",
-        str(rrd),
-        "--render",
-        env=env,
-    )
+    done = rendered_run(rrd, out, "0.5", "sensors.grid=[30, 30]", env)
     assert done.returncode == 0, done.stderr
     rec = Recording(rrd)
     ticks, _, _ = rec.rows("/arena/robots", "Points2D:positions")
@@ -453,20 +460,7 @@ def test_render_without_gl_backend_says_so_and_records_without_frames(tmp_path: 
     # GLFW with no display cannot make a context: the stand-in for a machine without GL.
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     env["MUJOCO_GL"] = "glfw"
-    done = masnet(
-        "run",
-        str(DYNAMIC),
-        "--duration",
-        "0.2",
-        "--set",
-        "sensors.grid=[20, 20]",
-        "--out",
-        str(out),
-        "--rrd",
-        str(rrd),
-        "--render",
-        env=env,
-    )
+    done = rendered_run(rrd, out, "0.2", "sensors.grid=[20, 20]", env)
     assert done.returncode == 0, done.stderr
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("masnet-mj: --render: no OpenGL backend")
