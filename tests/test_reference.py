@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "data"))
-from regenerate_reference import REFERENCE, SCENARIOS, SEEDS, reference_summary  # noqa: E402
+from regenerate_reference import REFERENCE, SCENARIOS, SEEDS, reference_summary
 
 
 def _close(a: object, b: object) -> bool:
