@@ -26,3 +26,7 @@ class ScenarioError(MasnetError):
 
 class OutputError(MasnetError):
     """An output path (``--out``, ``--rrd``) cannot be written."""
+
+
+class PolicyError(MasnetError):
+    """A policy name is unknown or already registered."""

@@ -20,14 +20,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Union
 
-from masnet_mj.exceptions import ScenarioError
+from masnet_mj.exceptions import PolicyError, ScenarioError
+from masnet_mj.policies.registry import policy_class
 
 #: Side of the square arena V = (0, ARENA_SIZE)^2 [m]. The paper's region is the unit square.
 ARENA_SIZE = 1.0
 #: Hull radius of a robot [m]; must match ``models/robot.xml`` (checked by the model tests).
 ROBOT_RADIUS = 0.02
 
-ALGORITHMS = ("cvt", "consensus", "cvt-exact")
 SENSOR_LAYOUTS = ("grid", "random")
 SOURCE_MOTIONS = ("static", "drift", "evasive")
 GRAPHS = ("ba", "complete")
@@ -45,6 +45,7 @@ def _meta(
     choices: tuple[str, ...] | None = None,
     unit: bool = False,
     in_arena: bool = False,
+    policy: bool = False,
     doc: str = "",
 ) -> dict[str, Any]:
     return {
@@ -53,6 +54,7 @@ def _meta(
         "choices": choices,
         "unit": unit,
         "in_arena": in_arena,
+        "policy": policy,
         "doc": doc,
     }
 
@@ -129,7 +131,7 @@ class PolicyConfig:
     """Target selection: Algorithm 1 (``cvt``), Algorithm 2 (``consensus``), or the exact-boundary
     CVT baseline of the paper's reference [18] (``cvt-exact``)."""
 
-    algorithm: str = field(default="cvt", metadata=_meta(choices=ALGORITHMS))
+    algorithm: str = field(default="cvt", metadata=_meta(policy=True))
     encroach_gain: float = field(default=0.8, metadata=_meta(positive=True, unit=True))
     graph: str = field(default="ba", metadata=_meta(choices=GRAPHS))
     ba_edges: int = field(default=2, metadata=_meta(positive=True))
@@ -161,6 +163,22 @@ class Scenario:
     policy: PolicyConfig = dataclasses.field(default_factory=PolicyConfig)
     safety: SafetyConfig = dataclasses.field(default_factory=SafetyConfig)
     path: str = dataclasses.field(default="<defaults>", metadata={"internal": True})
+
+    @property
+    def arena_size(self) -> float:
+        """Side of the square arena (0, arena_size)^2 [m]."""
+        return ARENA_SIZE
+
+    def resolved_seed(self, explicit: int | None) -> int:
+        """A concern's own seed (``sensors.noise_seed``, ...) if given, else the scenario's."""
+        return self.seed if explicit is None else explicit
+
+    @property
+    def start_region(self) -> tuple[Vec2, Vec2]:
+        """``robots.start_box`` shrunk so that a hull centred in it lies inside the arena [m]."""
+        (x0, y0), (x1, y1) = self.robots.start_box
+        lo, hi = ROBOT_RADIUS, self.arena_size - ROBOT_RADIUS
+        return (max(x0, lo), max(y0, lo)), (min(x1, hi), min(y1, hi))
 
     @property
     def n_ticks(self) -> int:
@@ -376,6 +394,11 @@ def _convert(value: Any, tp: Any, meta: Any, source: str, key: str) -> Any:
         choices = meta.get("choices")
         if choices and value not in choices:
             fail(f"unknown value {value!r}. Available: {', '.join(choices)}")
+        if meta.get("policy"):
+            try:
+                policy_class(value)
+            except PolicyError as exc:
+                fail(str(exc))
         return value
     raise TypeError(f"unsupported scenario type {tp!r}")  # pragma: no cover - schema bug
 
@@ -440,7 +463,8 @@ def _cross_check(s: Scenario, origin: typing.Callable[[str], str]) -> None:
     if not (x0 < x1 and y0 < y1):
         fail("robots.start_box", "must be [[xmin, ymin], [xmax, ymax]] with min < max")
     if s.robots.positions is None:
-        width, height = min(x1, hi) - max(x0, lo), min(y1, hi) - max(y0, lo)
+        (bx0, by0), (bx1, by1) = s.start_region
+        width, height = bx1 - bx0, by1 - by0
         if width <= 0 or height <= 0:
             fail("robots.start_box", "leaves no room for a hull inside the arena")
         # Random sequential placement jams near 55 % cover of discs of diameter
@@ -464,7 +488,7 @@ def _cross_check(s: Scenario, origin: typing.Callable[[str], str]) -> None:
             f"{s.control.timestep:g} s physics steps",
         )
 
-    if s.policy.algorithm == "consensus" and s.policy.graph == "ba":
+    if policy_class(s.policy.algorithm).uses_graph and s.policy.graph == "ba":
         # networkx grows the Barabasi-Albert graph from a complete graph of 3 nodes.
         if s.policy.ba_edges > 3:
             fail("policy.ba_edges", "must be at most 3 (the seed graph has 3 nodes)")

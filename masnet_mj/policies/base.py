@@ -1,0 +1,85 @@
+"""The policy interface: what a robot drives to this tick, from what the network observed.
+
+A policy is one class with one method, :meth:`Policy.decide`, in the shape of the safety layer's
+:class:`~masnet_mj.safety.ReferenceFilter` and of mink's ``Task`` and ``Limit``. The loop calls
+it once per control tick and never compares policy names; a new policy is a new module and one
+:func:`~masnet_mj.policies.register_policy` line. Policies are plain numpy: they import neither
+MuJoCo nor Rerun.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
+
+import numpy as np
+
+from masnet_mj.partition import Partition
+from masnet_mj.policies.targets import Targets
+
+if TYPE_CHECKING:
+    from masnet_mj.scenario import Scenario
+
+#: No links: shape (0, 2) int.
+NO_LINKS = np.zeros((0, 2), dtype=np.intp)
+NO_LINKS.flags.writeable = False
+
+
+class Observation(NamedTuple):
+    """What the network knows at the start of a tick. Arrays must not be modified.
+
+    Attributes:
+        positions: Robot positions p_i. Shape (n, 2) [m].
+        velocities: Robot velocities. Shape (n, 2) [m/s].
+        partition: The sensors' cells: assignment, workloads M_i and centroids p_i*.
+        sources: Source positions (only baselines that assume a known density may read them).
+            Shape (s, 2) [m].
+    """
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    partition: Partition
+    sources: np.ndarray
+
+
+class Decision(NamedTuple):
+    """What a policy decided this tick.
+
+    Attributes:
+        targets: Target, gain on kp, mode and leader per robot.
+        temporary_links: Robot pairs the policy linked this tick (consensus: Voronoi
+            neighbours). Shape (p, 2) int.
+        cells: The robots' exact Voronoi cells clipped to the arena, if the policy computed
+            them (else observers compute them on demand). Each shape (k, 2) [m].
+    """
+
+    targets: Targets
+    temporary_links: np.ndarray = NO_LINKS
+    cells: list[np.ndarray] | None = None
+
+
+class Policy(abc.ABC):
+    """Chooses every robot's target once per control tick.
+
+    Subclasses are built from the scenario (``Policy(scenario)``), keep whatever they need from
+    it, and implement :meth:`decide`.
+
+    Attributes:
+        uses_graph: Whether the policy uses the eternal communication graph
+            (``policy.graph``, ``policy.ba_edges``); the scenario checks those keys only then.
+        eternal_links: The eternal links between robots, if any. Shape (e, 2) int.
+    """
+
+    uses_graph: ClassVar[bool] = False
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.eternal_links: np.ndarray = NO_LINKS
+
+    @abc.abstractmethod
+    def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
+        """Choose the targets of this tick.
+
+        Args:
+            observation: Positions, velocities and the sensors' partition.
+            rng: The policy's own random stream (derived from the scenario seed).
+        """

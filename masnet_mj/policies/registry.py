@@ -1,0 +1,47 @@
+"""The policy registry: ``policy.algorithm`` names to :class:`~masnet_mj.policies.Policy` classes."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from masnet_mj.exceptions import PolicyError
+
+if TYPE_CHECKING:
+    from masnet_mj.policies.base import Policy
+    from masnet_mj.scenario import Scenario
+
+_POLICIES: dict[str, type[Policy]] = {}
+
+
+def register_policy(name: str, policy: type[Policy]) -> None:
+    """Make ``policy.algorithm = name`` choose ``policy``.
+
+    Raises:
+        PolicyError: If the name is already taken by another class.
+    """
+    known = _POLICIES.get(name)
+    if known is not None and known is not policy:
+        raise PolicyError(f"policy {name!r} is already registered ({known.__qualname__})")
+    _POLICIES[name] = policy
+
+
+def policy_names() -> tuple[str, ...]:
+    """The registered names, in registration order."""
+    return tuple(_POLICIES)
+
+
+def policy_class(name: str) -> type[Policy]:
+    """The class registered under ``name``.
+
+    Raises:
+        PolicyError: ``unknown value 'name'. Available: cvt, consensus, ...``
+    """
+    try:
+        return _POLICIES[name]
+    except KeyError:
+        raise PolicyError(f"unknown value {name!r}. Available: {', '.join(_POLICIES)}") from None
+
+
+def make_policy(scenario: Scenario) -> Policy:
+    """The scenario's policy (``policy.algorithm``), built from the scenario."""
+    return policy_class(scenario.policy.algorithm)(scenario)
