@@ -1,4 +1,4 @@
-"""The policy registry: ``policy.algorithm`` names to :class:`~masnet_mj.policies.Policy` classes."""
+"""The policy registry: ``policy.algorithm`` names to :class:`Policy` classes."""
 
 from __future__ import annotations
 
