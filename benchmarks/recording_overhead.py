@@ -30,7 +30,8 @@ from pathlib import Path
 
 from masnet_mj import record
 from masnet_mj.scenario import Scenario, load_scenario
-from masnet_mj.simulation import Simulation, TickState
+from masnet_mj.simulation import Simulation
+from masnet_mj.tick import TickState
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -46,7 +47,7 @@ def timed_run(scenario: Scenario, rrd: Path | None, hz: float) -> tuple[float, f
         sim.run()
         return time.perf_counter() - wall, time.process_time() - cpu
     stream = record.open_stream(rrd=rrd, name=scenario.name, layout=record.blueprint())
-    recorder = record.Recorder(sim, stream, hz=hz)
+    recorder = record.Recorder(sim.info, stream, hz=hz)
     wall, cpu = time.perf_counter(), time.process_time()
     sim.run(observers=[recorder])
     failure = recorder.close()
@@ -74,7 +75,7 @@ def recorder_cost(scenario: Scenario, rrd: Path, hz: float, repeats: int) -> tup
     costs, frames = [], 0
     for _ in range(repeats):
         stream = record.open_stream(rrd=rrd, name=scenario.name, layout=record.blueprint())
-        recorder = _CountingRecorder(sim, stream, hz=hz)
+        recorder = _CountingRecorder(sim.info, stream, hz=hz)
         cpu = time.process_time()
         for state in states:
             recorder(state)

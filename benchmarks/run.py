@@ -45,10 +45,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # the checkout's package first, whatever is installed
 
-from masnet_mj import control, policy  # noqa: E402
+from masnet_mj import control  # noqa: E402
 from masnet_mj.field import sensor_readings  # noqa: E402
 from masnet_mj.partition import PartitionTracker  # noqa: E402
 from masnet_mj.placement import grid_sensors  # noqa: E402
+from masnet_mj.policies import cvt_targets  # noqa: E402
 from masnet_mj.scenario import ROBOT_RADIUS, Scenario, load_scenario  # noqa: E402
 from masnet_mj.simulation import Simulation  # noqa: E402
 
@@ -161,7 +162,7 @@ def bench_ticks(
             part = tracker.update(positions, readings)
         else:
             part = tracker.update(positions)
-        targets = policy.cvt_targets(part.centroids)
+        targets = cvt_targets(part.centroids)
         # ---
         times.append((time.perf_counter() - started) * 1e3)
         redecided.append(tracker.last_redecided)

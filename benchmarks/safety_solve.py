@@ -29,7 +29,8 @@ sys.path.insert(0, str(ROOT))  # the checkout's package, even when another copy 
 
 from masnet_mj.safety import MinkSafety  # noqa: E402
 from masnet_mj.scenario import load_scenario  # noqa: E402
-from masnet_mj.simulation import Simulation, TickState  # noqa: E402
+from masnet_mj.simulation import Simulation  # noqa: E402
+from masnet_mj.tick import TickState  # noqa: E402
 
 SCENARIO = ROOT / "scenarios" / "paper-static-consensus.toml"
 
@@ -53,7 +54,7 @@ def time_solves(n_robots: int, duration: float, fast_path: bool) -> dict[str, fl
     times: list[float] = []
 
     def record(state: TickState) -> None:
-        if state.targets is not None:  # the final measurement solves nothing
+        if not state.final:  # the final measurement's decision is not acted on
             times.append(state.reference.solve_ms)
 
     sim = Simulation(scenario)

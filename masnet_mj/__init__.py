@@ -5,6 +5,7 @@ workload with the consensus of Algorithm 2, guided by a field of static sensors.
 """
 
 from masnet_mj.exceptions import MasnetError, OutputError, ScenarioError
+from masnet_mj.result import RunResult
 from masnet_mj.scenario import Scenario, load_scenario
 
 __version__ = "0.1.0"
@@ -23,8 +24,8 @@ __all__ = [
 def __getattr__(name: str) -> object:
     # Simulation pulls in MuJoCo; import it only when asked, so that loading a scenario (and
     # the plain-numpy algorithms) stays light.
-    if name in ("Simulation", "RunResult"):
-        from masnet_mj import simulation
+    if name == "Simulation":
+        from masnet_mj.simulation import Simulation
 
-        return getattr(simulation, name)
+        return Simulation
     raise AttributeError(f"module 'masnet_mj' has no attribute {name!r}")

@@ -192,7 +192,7 @@ def _run_recorded(sim: Any, args: argparse.Namespace) -> tuple[Any, str | None]:
         layout=record.blueprint(camera=camera is not None),
     )
     recorder = record.Recorder(
-        sim,
+        sim.info,
         stream,
         hz=args.rrd_hz if args.rrd_hz is not None else record.DEFAULT_HZ,
         scenario_text=record.scenario_document(sim.scenario.path, _given_overrides(args)),

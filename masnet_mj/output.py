@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from masnet_mj.exceptions import OutputError
-from masnet_mj.simulation import RunResult
+from masnet_mj.result import RunResult
 
 
 def check_writable(out_dir: Path) -> None:

@@ -51,13 +51,10 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from masnet_mj.exceptions import OutputError
-from masnet_mj.field import density
-from masnet_mj.policy import MODE_ENCROACH
 from masnet_mj.scenario import ARENA_SIZE
-from masnet_mj.voronoi import bounded_voronoi
 
 if TYPE_CHECKING:
-    from masnet_mj.simulation import Simulation, TickState
+    from masnet_mj.tick import FieldSnapshot, RunInfo, TickState
 
 APPLICATION_ID = "masnet-mj"
 #: Default logging rate [Hz of simulated time].
@@ -203,7 +200,7 @@ class Recorder:
     it sends the buffered series and flushes, which leaves a complete recording.
 
     Args:
-        sim: The simulation to be recorded (read only: sensors, links, world constants).
+        info: The static description of the run to be recorded (``Simulation.info``).
         stream: Where to log; see :func:`open_stream`.
         hz: Logging rate [Hz of simulated time]; every tick is logged if it is at least the
             control rate.
@@ -213,7 +210,7 @@ class Recorder:
 
     def __init__(
         self,
-        sim: Simulation,
+        info: RunInfo,
         stream: rr.RecordingStream,
         *,
         hz: float = DEFAULT_HZ,
@@ -223,12 +220,11 @@ class Recorder:
         if not hz > 0 or not math.isfinite(hz):
             raise ValueError(f"logging rate must be a positive number, got {hz}")
         self.rec = stream
-        self.sim = sim
-        scenario = sim.scenario
-        self.n = sim.n
+        self.info = info
+        scenario = info.scenario
+        self.n = info.n_robots
         self.hz = hz
         self.rate = scenario.control.rate
-        self.consensus = scenario.policy.algorithm == "consensus"
         self.frames = frames
         self.threshold = scenario.field.threshold
         self.names = [robot_name(i) for i in range(self.n)]
@@ -254,8 +250,8 @@ class Recorder:
     # Static data.
 
     def _log_static(self, scenario_text: str | None) -> None:
-        rec, sim, n = self.rec, self.sim, self.n
-        scenario = sim.scenario
+        rec, info, n = self.rec, self.info, self.n
+        scenario = info.scenario
         # Rotating the plane by pi about x maps (x, y) to (x, 1 - y) after the translation: y up
         # in the viewer, with arena coordinates kept in the data.
         rec.log(
@@ -288,7 +284,7 @@ class Recorder:
         )
         rec.log(
             "arena/sensors",
-            rr.Points2D(sim.sensors, radii=0.0022, draw_order=_Z_SENSORS),
+            rr.Points2D(info.sensors, radii=0.0022, draw_order=_Z_SENSORS),
             static=True,
         )
         source_names = [f"source_{j:02d}" for j in range(len(scenario.sources.positions))]
@@ -309,7 +305,7 @@ class Recorder:
         rec.log(
             "arena/robots",
             rr.Points2D.from_fields(
-                labels=self.names, radii=sim.world.hull_radius, draw_order=_Z_ROBOTS
+                labels=self.names, radii=info.hull_radius, draw_order=_Z_ROBOTS
             ),
             static=True,
         )
@@ -350,7 +346,7 @@ class Recorder:
             rr.LineStrips2D.from_fields(colors=[[255, 215, 0]], radii=0.0012, draw_order=_Z_LINKS),
             static=True,
         )
-        edges = [(self.names[i], self.names[j]) for i, j in sim.eternal_links]
+        edges = [(self.names[i], self.names[j]) for i, j in info.eternal_links]
         rec.log(
             "network/eternal",
             rr.GraphNodes(self.names, labels=self.names, colors=self.colors),
@@ -385,13 +381,11 @@ class Recorder:
 
     def __call__(self, state: TickState) -> None:
         """Observe one control tick; log it if a logging slot has started (or it is the last)."""
-        if state.targets is not None:
-            self._modes = state.targets.modes
+        self._modes = state.targets.modes
         self._extend_trails(state.positions)
         # Logging slot of this tick; the epsilon absorbs rounding of tick * hz / rate.
         slot = math.floor(state.tick * self.hz / self.rate + 1e-9)
-        final = state.targets is None
-        if slot <= self._last_slot and not final:
+        if slot <= self._last_slot and not state.final:
             return
         self._last_slot = slot
         self.log_tick(state)
@@ -402,26 +396,20 @@ class Recorder:
         rec.set_time("tick", sequence=state.tick)
         rec.set_time("sim_time", duration=state.time)
         positions = state.positions
-        self.log_field(state.sources)
+        if state.field is not None:
+            self.log_field(state.field)
         self.log_robots(positions)
         rec.log("arena/sources", _points(state.sources))
         self.log_discrete_cells(state.partition.assignment)
         rec.log("arena/centroids", _points(state.partition.centroids))
-        if state.targets is not None:
-            targets = state.targets.positions
-            rec.log("arena/targets", _points(targets))
-            rec.log(
-                "arena/target_segments",
-                _line_strips(_segments(positions, targets)),
-            )
-        neighbours = self.log_cells(positions, state.cells)
-        # The final measurement has no policy step and so no links of its own: the cells'
-        # neighbours are the same rule on the same positions.
-        temporary = state.temporary_links if state.targets is not None else neighbours
-        self.log_links(positions, temporary)
+        targets = state.targets.positions
+        rec.log("arena/targets", _points(targets))
+        rec.log("arena/target_segments", _line_strips(_segments(positions, targets)))
+        self.log_cells(state.cells)
+        self.log_links(positions, state.temporary_links)
         if self.frames is not None:
             rec.log("camera/top_down", rr.Image(self.frames()).compress(jpeg_quality=85))
-        encroaching = int(np.count_nonzero(self._modes == MODE_ENCROACH))
+        encroaching = state.encroaching
         # One tuple, appended in one step: a Ctrl-C between two statements never leaves the
         # series columns of unequal length.
         self._rows.append(
@@ -438,15 +426,16 @@ class Recorder:
         if len(self._rows) >= SERIES_FLUSH_ROWS:
             self.flush_series()
 
-    def log_field(self, sources: np.ndarray) -> None:
+    def log_field(self, field: FieldSnapshot) -> None:
         """Re-log the heat map if a source moved by a pixel since the last one."""
+        sources = field.sources
         moved = self._field_sources is None or bool(
             np.max(np.linalg.norm(sources - self._field_sources, axis=1)) >= FIELD_RELOG_DISTANCE
         )
         if not moved:
             return
         self._field_sources = sources.copy()
-        phi = density(self._pixels, sources, self.sim.amplitudes, self.sim.decays)
+        phi = field.sample(self._pixels)
         if self._field_vmax is None:
             # A fixed scale for the whole run, so colours compare across time.
             self._field_vmax = float(phi.max())
@@ -496,31 +485,23 @@ class Recorder:
             "arena/sensors", rr.Points2D.from_fields(class_ids=assignment.astype(np.uint16))
         )
 
-    def log_cells(self, positions: np.ndarray, cells: list[np.ndarray] | None) -> np.ndarray:
-        """Exact Voronoi cells clipped to the arena; returns their neighbour pairs.
+    def log_cells(self, cells: list[np.ndarray] | None) -> None:
+        """Exact Voronoi cells clipped to the arena (None: no diagram, robots coincide).
 
         Args:
-            positions: Robot positions. Shape (n, 2) [m].
-            cells: The tick's own cells when it computed them (consensus, cvt-exact); the
-                diagram is computed here otherwise (its neighbours are then returned).
+            cells: Each shape (k, 2) [m].
         """
-        neighbours = np.zeros((0, 2), dtype=np.intp)
         if cells is None:
-            try:
-                vor = bounded_voronoi(positions, ARENA_SIZE)
-            except ValueError:  # coincident robots: no diagram this frame
-                return neighbours
-            cells, neighbours = vor.cells, vor.neighbours
+            return
         closed = np.concatenate([np.concatenate([cell, cell[:1]]) for cell in cells])
         lengths = np.array([len(cell) + 1 for cell in cells])
         self.rec.log("arena/cells", _line_strips(_strips(closed, lengths)))
-        return neighbours
 
     def log_links(self, positions: np.ndarray, temporary: np.ndarray) -> None:
         """Eternal and temporary links between the robots' current positions."""
-        if not self.consensus:
+        eternal = self.info.eternal_links
+        if not len(eternal) and not len(temporary):
             return
-        eternal = self.sim.eternal_links
         self.rec.log(
             "arena/links/eternal",
             _line_strips(_segments(positions[eternal[:, 0]], positions[eternal[:, 1]])),

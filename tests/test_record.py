@@ -381,7 +381,7 @@ def record_small(path: Path, hz: float, frames=None, duration: float = 1.0) -> N
     from masnet_mj.simulation import Simulation
 
     sim = Simulation(small_scenario(duration))
-    recorder = record.Recorder(sim, record.open_stream(rrd=path), hz=hz, frames=frames)
+    recorder = record.Recorder(sim.info, record.open_stream(rrd=path), hz=hz, frames=frames)
     sim.run(observers=[recorder])
     recorder.close()
 

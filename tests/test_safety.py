@@ -220,7 +220,7 @@ def test_every_reference_of_a_run_is_the_qps() -> None:
     differences: list[float] = []
 
     def compare(state: Any) -> None:
-        if state.targets is None:
+        if state.final:
             return
         qp = check.filter(
             state.positions, state.velocities, state.targets.positions, state.targets.gains
@@ -233,7 +233,7 @@ def test_every_reference_of_a_run_is_the_qps() -> None:
     assert max(differences) <= 1e-8
     # Both branches ran: rows bind in the packed start, not once the robots have spread.
     assert layer.fast_solves > 0 and layer.qp_solves > 0
-    assert layer.fast_solves + layer.qp_solves == scenario.n_ticks
+    assert layer.fast_solves + layer.qp_solves == scenario.n_ticks + 1  # the final state too
 
 
 # --------------------------------------------------------------------------------------------

@@ -91,3 +91,30 @@ def test_ctrl_c_stops_at_the_end_of_a_tick(scenario_dir):
     np.testing.assert_array_equal(result.positions_final, seen[-1].positions)
     assert result.h2[-1] == seen[-1].h2
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+
+
+def test_two_runs_of_one_simulation_are_identical(scenario_dir):
+    from masnet_mj.scenario import load_scenario
+    from masnet_mj.simulation import Simulation
+
+    sim = Simulation(load_scenario(scenario_dir / "paper-dynamic-consensus.toml", duration=1.0))
+    first, second = sim.run(), sim.run()
+    assert second.times[0] == 0.0 and second.times[-1] == first.times[-1] == 1.0
+    np.testing.assert_array_equal(first.h2, second.h2)
+    np.testing.assert_array_equal(first.positions_final, second.positions_final)
+    np.testing.assert_array_equal(first.sources_final, second.sources_final)
+    assert first.extra["robot_contacts"] == second.extra["robot_contacts"]
+
+
+def test_every_state_is_observed_once_and_only_the_last_is_final(scenario_dir):
+    from masnet_mj.scenario import load_scenario
+    from masnet_mj.simulation import Simulation
+
+    scenario = load_scenario(scenario_dir / "paper-static-cvt.toml", duration=0.5)
+    seen = []
+    Simulation(scenario).run(observers=[seen.append])
+    assert [s.tick for s in seen] == list(range(scenario.n_ticks + 1))
+    assert [s.final for s in seen] == [False] * scenario.n_ticks + [True]
+    # the density is handed over once for static sources, and the cells on demand
+    assert seen[0].field is not None and all(s.field is None for s in seen[1:])
+    assert len(seen[-1].cells) == scenario.robots.count

@@ -14,7 +14,8 @@ import json
 import sys
 from pathlib import Path
 
-from masnet_mj import Simulation, load_scenario
+from masnet_mj.scenario import load_scenario
+from masnet_mj.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parents[2]
 REFERENCE = Path(__file__).resolve().parent / "reference"

@@ -1,13 +1,8 @@
 import numpy as np
 
 from masnet_mj.graph import adjacency
-from masnet_mj.policy import (
-    MODE_CVT,
-    MODE_ENCROACH,
-    consensus_targets,
-    cvt_targets,
-    encroach_threshold,
-)
+from masnet_mj.policies import MODE_CVT, MODE_ENCROACH, cvt_targets
+from masnet_mj.policies.consensus import consensus_targets, encroach_threshold
 
 
 def test_cvt_targets_are_centroids():

@@ -1,0 +1,17 @@
+"""Random streams: one per concern, all derived from the scenario seed.
+
+Changing how one concern uses randomness never shifts another's draws. A concern with a seed
+key of its own (``sensors.layout_seed``, ``sensors.noise_seed``, ``policy.graph_seed``) falls
+back to the scenario seed through :meth:`~masnet_mj.scenario.Scenario.resolved_seed`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ROBOTS, SENSORS, NOISE, SOURCES, POLICY = range(5)
+
+
+def stream(seed: int, concern: int) -> np.random.Generator:
+    """The generator of one concern for a seed."""
+    return np.random.default_rng([seed, concern])

@@ -1,0 +1,132 @@
+"""What observers see: a static description of the run, and one state per control tick.
+
+Observers (the recorder, benchmarks, tests) read only :class:`RunInfo` and :class:`TickState`,
+never the simulation's own attributes; they must not modify the arrays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+
+from masnet_mj.field import density
+from masnet_mj.partition import Partition
+from masnet_mj.policies.targets import MODE_ENCROACH, Targets
+from masnet_mj.voronoi import bounded_voronoi
+
+if TYPE_CHECKING:
+    from masnet_mj.safety import Reference
+    from masnet_mj.scenario import Scenario
+
+
+@dataclass(frozen=True, eq=False)
+class RunInfo:
+    """What does not change during a run.
+
+    Attributes:
+        scenario: The scenario that runs.
+        sensors: Sensor positions q_j. Shape (m, 2) [m].
+        eternal_links: The policy's eternal links (empty if it has none). Shape (e, 2) int.
+        hull_radius: Robot hull radius [m].
+    """
+
+    scenario: Scenario
+    sensors: np.ndarray
+    eternal_links: np.ndarray
+    hull_radius: float
+
+    @property
+    def n_robots(self) -> int:
+        return self.scenario.robots.count
+
+    @property
+    def arena_size(self) -> float:
+        """Side of the square arena [m]."""
+        return self.scenario.arena_size
+
+
+class FieldSnapshot(NamedTuple):
+    """The gas density phi as it stands, for observers that draw it.
+
+    Attributes:
+        sources: Plume centres mu_j. Shape (s, 2) [m].
+        amplitudes: A_j. Shape (s,) [density].
+        decays: k_j. Shape (s,) [1/m^2].
+    """
+
+    sources: np.ndarray
+    amplitudes: np.ndarray
+    decays: np.ndarray
+
+    def sample(self, points: np.ndarray) -> np.ndarray:
+        """phi at points, before the sensors' threshold. Shape (k, 2) [m] -> (k,) [density]."""
+        return density(points, self.sources, self.amplitudes, self.decays)
+
+
+@dataclass(frozen=True, eq=False)
+class TickState:
+    """Everything one tick measured and decided. Arrays must not be modified.
+
+    Attributes:
+        tick: Control tick index.
+        time: Simulated time at the start of the tick [s].
+        final: True for the last state of a run (its decision is not acted on).
+        positions: Robot positions p_i. Shape (n, 2) [m].
+        velocities: Robot velocities. Shape (n, 2) [m/s].
+        sources: Source positions. Shape (s, 2) [m].
+        readings: Sensor readings. Shape (m,) [density].
+        partition: Assignment, workloads and centroids.
+        targets: The policy's targets, gains, modes and leaders.
+        reference: What the PD law tracks: positions and velocities, each shape (n, 2).
+        temporary_links: Robot pairs the policy linked this tick. Shape (p, 2) int.
+        h1: Information uncertainty H1 [density m^4].
+        h2: Workload imbalance H2 [(density m^2)^2].
+        mean_centroid_distance: Mean |p_i* - p_i| [m].
+        min_pair_distance: Smallest centre distance between two robots [m] (inf for one).
+        robot_contacts: Robot-robot contacts summed over all physics steps so far.
+        field: The density, on the first tick and whenever it changed since the last; else
+            None.
+        policy_cells: The exact cells if the policy computed them; read :attr:`cells`.
+    """
+
+    tick: int
+    time: float
+    final: bool
+    positions: np.ndarray
+    velocities: np.ndarray
+    sources: np.ndarray
+    readings: np.ndarray
+    partition: Partition
+    targets: Targets
+    reference: Reference
+    temporary_links: np.ndarray
+    h1: float
+    h2: float
+    mean_centroid_distance: float
+    min_pair_distance: float
+    robot_contacts: int
+    field: FieldSnapshot | None
+    arena_size: float
+    policy_cells: list[np.ndarray] | None = None
+
+    @cached_property
+    def cells(self) -> list[np.ndarray] | None:
+        """The robots' exact Voronoi cells clipped to the arena, each shape (k, 2) [m].
+
+        The policy's own when it computed them, else computed on first access; None when two
+        robots coincide (no diagram exists).
+        """
+        if self.policy_cells is not None:
+            return self.policy_cells
+        try:
+            return bounded_voronoi(self.positions, self.arena_size).cells
+        except ValueError:
+            return None
+
+    @property
+    def encroaching(self) -> int:
+        """Robots encroaching on a busier neighbour this tick."""
+        return int(np.count_nonzero(self.targets.modes == MODE_ENCROACH))
