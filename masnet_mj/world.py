@@ -1,8 +1,10 @@
 """The MuJoCo world: the arena scene, N attached robots and one mocap marker per source.
 
 The only module that talks to MuJoCo. The scene is built with :class:`mujoco.MjSpec` by
-attaching copies of ``models/robot.xml`` to ``models/arena.xml`` (prefixes ``robot_00/``, ...),
-compiled once; ids and addresses are cached by name.
+attaching copies of ``models/robot.xml`` and ``models/source.xml`` to ``models/arena.xml``
+(prefixes ``robot_00/``, ``source_00/``, ... from :mod:`masnet_mj.naming`), compiled once; ids
+and addresses are cached by name. The model files are the one home of the physics (timestep,
+force range); :meth:`World.build` replaces them only when asked.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import mujoco
 import numpy as np
 
 from masnet_mj.exceptions import MasnetError
+from masnet_mj.naming import robot_name, robot_prefix, source_name, source_prefix
 
 
 def models_dir() -> Path:
@@ -27,44 +30,47 @@ def models_dir() -> Path:
     raise MasnetError("MJCF models not found (neither masnet_mj/_models nor models/)")
 
 
-def robot_prefix(i: int) -> str:
-    """Name prefix of robot i in the scene: ``robot_00/``."""
-    return f"robot_{i:02d}/"
-
-
 def build_spec(
-    n_robots: int, n_sources: int, *, timestep: float, force_limit: float
+    n_robots: int,
+    n_sources: int,
+    *,
+    timestep: float | None = None,
+    force_limit: float | None = None,
 ) -> mujoco.MjSpec:
-    """The scene spec: arena plus n_robots robots and n_sources mocap source markers.
+    """The scene spec: the arena, n_robots copies of the robot and n_sources source markers.
+
+    The physics lives in the model files: ``models/arena.xml`` holds the timestep and
+    ``models/robot.xml`` the motors' force range; an argument given here replaces it.
 
     Args:
-        n_robots: Number of robots to attach.
-        n_sources: Number of source markers (mocap bodies ``source_00``, ...).
-        timestep: Physics step [s].
-        force_limit: Motor ctrlrange, +-force_limit [N].
+        n_robots: Number of robots (prefixes ``robot_00/``, ...).
+        n_sources: Number of source markers (mocap bodies ``source_00/marker``, ...).
+        timestep: Physics step [s]; None keeps the arena's.
+        force_limit: Motor ctrlrange, +-force_limit [N]; None keeps the robot's.
     """
     folder = models_dir()
     spec = mujoco.MjSpec.from_file(str(folder / "arena.xml"))
-    spec.option.timestep = timestep
+    if timestep is not None:
+        spec.option.timestep = timestep
     robot = mujoco.MjSpec.from_file(str(folder / "robot.xml"))
-    spec.copy_during_attach = True  # each attach takes its own copy of the robot
-    for actuator in robot.actuators:
-        actuator.ctrlrange = [-force_limit, force_limit]
+    if force_limit is not None:
+        for actuator in robot.actuators:
+            actuator.ctrlrange = [-force_limit, force_limit]
+    # The robot's "home" key would be copied per robot, with every other robot at qpos 0
+    # (outside its joint range); the world's start state is set by World.reset instead.
+    for key in list(robot.keys):
+        robot.delete(key)
+    source = mujoco.MjSpec.from_file(str(folder / "source.xml"))
+    spec.copy_during_attach = True  # each attach takes its own copy of the robot or marker
+    # Every copy is attached at the origin: a robot's slide joints' qpos is then its world
+    # position, and a marker's mocap_pos its world position. Robots come first, then markers:
+    # the order of bodies and geoms is the order of collision detection.
     for i in range(n_robots):
-        # Every robot is attached at the origin: its slide joints' qpos is then its world
-        # position, and the initial positions live in the "start" keyframe.
-        frame = spec.worldbody.add_frame(name=f"robot_{i:02d}_frame")
+        frame = spec.worldbody.add_frame(name=f"{robot_name(i)}_frame")
         spec.attach(robot, prefix=robot_prefix(i), frame=frame)
     for j in range(n_sources):
-        body = spec.worldbody.add_body(name=f"source_{j:02d}", mocap=True, pos=[0.5, 0.5, 0.03])
-        body.add_geom(
-            name=f"source_{j:02d}_marker",
-            type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            size=[0.015, 0, 0],
-            rgba=[0.9, 0.2, 0.1, 0.9],
-            contype=0,
-            conaffinity=0,
-        )
+        frame = spec.worldbody.add_frame(name=f"{source_name(j)}_frame")
+        spec.attach(source, prefix=source_prefix(j), frame=frame)
     return spec
 
 
@@ -104,16 +110,16 @@ class World:
         robot_positions: np.ndarray,
         source_positions: np.ndarray,
         *,
-        timestep: float = 0.002,
-        force_limit: float = 0.2,
+        timestep: float | None = None,
+        force_limit: float | None = None,
     ) -> World:
         """Compile the scene with robots and sources at rest at the given positions.
 
         Args:
             robot_positions: Shape (n, 2) [m].
             source_positions: Shape (s, 2) [m].
-            timestep: Physics step [s].
-            force_limit: Motor limit [N].
+            timestep: Physics step [s]; None keeps ``models/arena.xml``'s.
+            force_limit: Motor limit [N]; None keeps ``models/robot.xml``'s.
         """
         n, s = len(robot_positions), len(source_positions)
         spec = build_spec(n, s, timestep=timestep, force_limit=force_limit)
@@ -134,21 +140,19 @@ class World:
         )
         bodies = [name(model, obj.mjOBJ_BODY, f"{robot_prefix(i)}base") for i in range(n)]
         hulls = np.array([name(model, obj.mjOBJ_GEOM, f"{robot_prefix(i)}hull") for i in range(n)])
-        mocap = np.array(
-            [model.body_mocapid[name(model, obj.mjOBJ_BODY, f"source_{j:02d}")] for j in range(s)],
-            dtype=int,
-        )
+        markers = [name(model, obj.mjOBJ_BODY, f"{source_prefix(j)}marker") for j in range(s)]
         world = cls(
             model=model,
             data=mujoco.MjData(model),
             qpos_adr=model.jnt_qposadr[joints],
             dof_adr=model.jnt_dofadr[joints],
             actuator_ids=actuators,
-            mocap_ids=mocap,
+            mocap_ids=model.body_mocapid[markers].astype(int),
             hull_geom_ids=hulls,
             masses=model.body_subtreemass[bodies].copy(),
             hull_radius=float(model.geom_size[hulls[0], 0]) if n else 0.0,
-            force_limit=force_limit,
+            # The motors are symmetric, +-force_limit; without robots there are none.
+            force_limit=float(model.actuator_ctrlrange[actuators[0, 0], 1]) if n else 0.0,
         )
         world.reset(robot_positions, source_positions)
         return world

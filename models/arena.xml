@@ -2,7 +2,7 @@
      Robots and source markers are attached to this scene in Python with MjSpec (masnet_mj/world.py). -->
 <mujoco model="masnet_arena">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" integrator="implicitfast"/>
+  <option timestep="0.004" integrator="implicitfast"/>
 
   <visual>
     <global offwidth="800" offheight="800"/>

@@ -37,4 +37,9 @@
     <motor name="force_x" joint="slide_x" class="robot"/>
     <motor name="force_y" joint="slide_y" class="robot"/>
   </actuator>
+
+  <keyframe>
+    <!-- At rest in the middle of the arena: qpos 0 is outside the joint range. -->
+    <key name="home" qpos="0.5 0.5"/>
+  </keyframe>
 </mujoco>
