@@ -1,20 +1,12 @@
-"""The MJCF models and the MjSpec-built scene: compile, step, warn about nothing."""
+"""The MjSpec-built scene: names, start state, physics from the model files, contacts."""
 
 import mujoco
 import numpy as np
-import pytest
 
+from masnet_mj.naming import robot_prefix, source_prefix
 from masnet_mj.scenario import load_scenario
 from masnet_mj.simulation import Simulation
 from masnet_mj.world import World, models_dir
-
-
-@pytest.mark.parametrize("name", ["robot.xml", "arena.xml"])
-def test_model_files_compile_alone(name):
-    model = mujoco.MjModel.from_xml_path(str(models_dir() / name))
-    data = mujoco.MjData(model)
-    mujoco.mj_step(model, data)
-    assert not any(data.warning[i].number for i in range(int(mujoco.mjtWarning.mjNWARNING)))
 
 
 def test_every_shipped_scenario_compiles_and_steps_without_warning(scenario_dir):
@@ -30,8 +22,11 @@ def test_scene_names_and_start_state():
     m = world.model
     for i in range(3):
         for name in ("slide_x", "slide_y"):
-            assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"robot_{i:02d}/{name}") >= 0
-        assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"robot_{i:02d}/center") >= 0
+            assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{robot_prefix(i)}{name}") >= 0
+        assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{robot_prefix(i)}center") >= 0
+    marker = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{source_prefix(0)}marker")
+    assert m.body_mocapid[marker] == world.mocap_ids[0] == 0
+    assert m.nkey == 0  # the robot's home key is not copied once per robot
     np.testing.assert_array_equal(world.positions(), start)
     np.testing.assert_array_equal(world.velocities(), 0.0)
     np.testing.assert_allclose(world.data.site_xpos[:3, :2], start)  # qpos is world position
@@ -59,3 +54,29 @@ def test_robot_contacts_are_counted():
     world.step(np.array([[0.2, 0.0], [-0.2, 0.0]]), 200)
     assert world.contact_count > 0
     assert world.robot_contacts() == 1
+
+
+def test_physics_comes_from_the_model_files_unless_given():
+    arena = mujoco.MjSpec.from_file(str(models_dir() / "arena.xml"))
+    robot = mujoco.MjSpec.from_file(str(models_dir() / "robot.xml"))
+    world = World.build(np.array([[0.5, 0.5]]), np.zeros((0, 2)))
+    assert world.model.opt.timestep == arena.option.timestep
+    np.testing.assert_array_equal(world.model.actuator_ctrlrange[0], robot.actuators[0].ctrlrange)
+    assert world.force_limit == robot.actuators[0].ctrlrange[1]
+    world = World.build(np.array([[0.5, 0.5]]), np.zeros((0, 2)), timestep=0.001, force_limit=0.1)
+    assert world.model.opt.timestep == 0.001
+    np.testing.assert_array_equal(world.model.actuator_ctrlrange, [[-0.1, 0.1]] * 2)
+    assert world.force_limit == 0.1
+
+
+def test_source_markers_leave_the_robots_motion_unchanged():
+    start = np.array([[0.45, 0.5], [0.55, 0.5]])
+    force = np.array([[0.2, 0.0], [-0.2, 0.0]])
+    alone = World.build(start, np.zeros((0, 2)))
+    # Markers right where the robots collide.
+    marked = World.build(start, np.array([[0.5, 0.5], [0.48, 0.5]]))
+    for world in (alone, marked):
+        world.step(force, 200)
+    np.testing.assert_array_equal(marked.positions(), alone.positions())
+    np.testing.assert_array_equal(marked.velocities(), alone.velocities())
+    assert marked.contact_count == alone.contact_count > 0
