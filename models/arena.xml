@@ -2,6 +2,7 @@
      Robots and source markers are attached to this scene in Python with MjSpec (masnet_mj/world.py). -->
 <mujoco model="masnet_arena">
   <compiler angle="radian" autolimits="true"/>
+  <!-- The physics step of every run; a scenario's control.timestep replaces it. -->
   <option timestep="0.004" integrator="implicitfast"/>
 
   <visual>
