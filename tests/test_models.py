@@ -79,8 +79,9 @@ def test_source_marker_never_collides():
     np.testing.assert_array_equal(model.geom_conaffinity, 0)
 
 
-def test_an_unstable_model_is_caught():
+def test_an_unstable_model_is_caught(tmp_path, monkeypatch):
     # A motor strong enough to blow up the integration: the check above would report it.
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the warning to ./MUJOCO_LOG.TXT
     model = mujoco.MjModel.from_xml_string(
         '<mujoco><worldbody><body><joint name="x" type="slide"/><geom size="0.1"/></body>'
         '</worldbody><actuator><motor joint="x" gear="1e300" ctrlrange="1 1"/></actuator></mujoco>'
