@@ -51,6 +51,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from masnet_mj.exceptions import OutputError
+from masnet_mj.naming import robot_name, source_name
 from masnet_mj.scenario import ARENA_SIZE
 
 if TYPE_CHECKING:
@@ -105,11 +106,6 @@ _PALETTE = np.array(
 # Draw order, back to front.
 _Z_FIELD, _Z_SENSORS, _Z_CELLS, _Z_LINKS, _Z_TRAILS = -30.0, -20.0, -10.0, -5.0, 0.0
 _Z_SEGMENTS, _Z_MARKS, _Z_ROBOTS, _Z_SOURCES = 5.0, 10.0, 20.0, 30.0
-
-
-def robot_name(i: int) -> str:
-    """Label of robot i: ``robot_00``."""
-    return f"robot_{i:02d}"
 
 
 def robot_colors(n: int) -> np.ndarray:
@@ -287,7 +283,7 @@ class Recorder:
             rr.Points2D(info.sensors, radii=0.0022, draw_order=_Z_SENSORS),
             static=True,
         )
-        source_names = [f"source_{j:02d}" for j in range(len(scenario.sources.positions))]
+        source_names = [source_name(j) for j in range(len(scenario.sources.positions))]
         # The styling that never changes is logged once here, so that a frame sends only what
         # moved: Rerun's Python-side conversion of each component, not the bytes, is what a
         # frame costs. (A static component hides temporal ones of the same name, so the mode

@@ -21,6 +21,7 @@ import numpy as np
 
 from masnet_mj import control, metrics, placement, streams
 from masnet_mj.field import sensor_readings
+from masnet_mj.naming import robot_prefix
 from masnet_mj.partition import PartitionTracker
 from masnet_mj.policies import Observation, make_policy
 from masnet_mj.result import RunResult
@@ -29,7 +30,7 @@ from masnet_mj.scenario import Scenario
 from masnet_mj.series import SeriesAccumulator
 from masnet_mj.sources import SourceMotion, make_source_motion
 from masnet_mj.tick import FieldSnapshot, RunInfo, TickState
-from masnet_mj.world import World, robot_prefix
+from masnet_mj.world import World
 
 Observer = Callable[[TickState], None]
 
