@@ -1,0 +1,318 @@
+"""The partition of a fixed set of sensors, kept up to date as the robots move.
+
+The sensors never move, the robots move a little per tick, and with static sources and no noise
+the readings never change. :class:`PartitionTracker` keeps, per sensor, a certificate of how far
+the robots may still move before the sensor could change cell, re-decides only the sensors whose
+certificate ran out, and updates the cell moments by the sensors that changed cell. Its
+assignment equals the brute-force rule exactly. Plain numpy and scipy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from masnet_mj.partition.cells import Partition, centroids_from_moments
+from masnet_mj.partition.nearest import (
+    BRUTE_FORCE_MAX_ROBOTS,
+    TIE_RTOL,
+    nearest_three_kdtree,
+    nearest_two,
+)
+from masnet_mj.partition.regions import Regions
+
+# The tracker's cell moments are updated incrementally in floating point; every this many
+# updates they are summed afresh, so rounding never accumulates over a long run.
+_REFRESH_EVERY = 256
+# Up to this many sensors changing cell, ufunc.at moves their moments faster than a bincount.
+_FEW_MOVES = 64
+# Moments per cell: phi, phi x, phi y, phi |x|^2 and the count of positive readings.
+_N_MOMENTS = 5
+_MOMENT_COLUMNS = np.arange(_N_MOMENTS)
+
+
+class PartitionTracker:
+    """The partition of a fixed set of sensors, kept up to date as the robots move.
+
+    Why it is exact: a sensor's *margin* is the distance to its second-nearest robot minus the
+    distance to its nearest. Moving robot i by d_i changes its distances by at most d_i, so a
+    margin, decided by two different robots, shrinks by at most the sum of the two largest d_i.
+    The tracker adds that up over the updates into a *budget* and stores, per sensor,
+    ``key = margin + budget`` from the update that last decided it. While ``key - budget``
+    exceeds a rounding tolerance the sensor still has a unique nearest robot, the one it had;
+    only the other sensors are re-decided, by the brute-force rule. A sensor within rounding of
+    a tie is re-decided at every update.
+
+    With many robots one fast robot would spend every sensor's budget, so the budget is kept per
+    *region* of a grid over the sensors, and a region counts (twice) the largest step of the
+    robots in it or in the 8 regions around it, before or after the step. A robot further away
+    is at least ``reach`` (one region's side) from every sensor of the region, so it cannot
+    come nearer than a sensor's nearest robot while ``reach`` minus the nearest distance has
+    not run out either; the stored margin is the smaller of the two. Few robots use one region.
+
+    Re-deciding a sensor: up to 32 robots, the brute force over all of them. With more, the
+    sensor's last two nearest robots are measured again first, and only when a third robot
+    could be nearer than both (see :meth:`_decide_by_pairs`) does a KD-tree of the robots
+    decide it; a KD-tree's near-ties go to the brute force.
+
+    The cell moments (per cell: sum of phi, phi x, phi y, phi |x|^2 with coordinates from
+    ``origin``, and the count of positive readings) follow the sensors that changed cell when
+    the readings are static, and are summed afresh when readings come with each update.
+
+    Args:
+        sensors: Sensor positions q_j, fixed for the tracker's life. Shape (m, 2) [m].
+        cell_area: Delta A [m^2].
+        static_readings: Readings that never change (static sources, no noise), or None when
+            every :meth:`update` brings its own. Shape (m,) [density].
+        origin: Origin of the moments' coordinates; the arena centre keeps the second moment
+            small, so H1 from moments keeps its precision. Shape (2,) [m].
+    """
+
+    def __init__(
+        self,
+        sensors: np.ndarray,
+        cell_area: float,
+        static_readings: np.ndarray | None = None,
+        origin: tuple[float, float] = (0.5, 0.5),
+    ) -> None:
+        sensors = np.asarray(sensors, dtype=float)
+        self.cell_area = float(cell_area)
+        self.origin = np.asarray(origin, dtype=float)
+        self._sensors_xy = np.ascontiguousarray(sensors.T)  # one gather fetches x and y
+        self._rel = sensors - self.origin
+        self._tol = TIE_RTOL * (1.0 + float(np.max(np.abs(sensors), initial=0.0)))
+        m = len(sensors)
+        #: Robot index per sensor after the last update; read-only, replaced when it changes.
+        self.assignment = np.zeros(m, dtype=np.intp)
+        self._key = np.zeros(m)
+        self._robots: np.ndarray | None = None
+        self._regions = Regions(sensors, 0)
+        self._budget = np.zeros(1)  # per region, spent on margins
+        self._robot_regions = np.zeros(0, dtype=np.intp)
+        # Many robots only: each sensor's two nearest robots, a floor under the distance of
+        # every other robot (plus the budget at that time), and that floor's own budget.
+        self._pairs: np.ndarray | None = None
+        self._third = np.zeros(0)
+        self._budget_one = np.zeros(1)
+        self._weights = None if static_readings is None else self._moment_weights(static_readings)
+        #: Per cell: sum phi, sum phi x, sum phi y, sum phi |x|^2, count of phi > 0. Shape (n, 5).
+        self.moments = np.zeros((0, _N_MOMENTS))
+        self._since_refresh = 0
+        #: How many sensors the last update re-decided.
+        self.last_redecided = 0
+
+    def update(self, robots: np.ndarray, readings: np.ndarray | None = None) -> Partition:
+        """The partition for this tick's robot positions.
+
+        Args:
+            robots: Robot positions p_i. Shape (n, 2) [m].
+            readings: This tick's readings, shape (m,); given exactly when the tracker has no
+                static readings.
+
+        Returns:
+            The partition. Later updates never change its arrays; its assignment is read-only
+            and shared with the tracker until a sensor changes cell.
+        """
+        if (readings is None) != (self._weights is not None):
+            raise ValueError(
+                "update() takes readings exactly when the tracker was built without static_readings"
+            )
+        robots = np.array(robots, dtype=float)  # a copy: the next update compares against it
+        previous, self._robots = self._robots, robots
+        fresh = previous is None or previous.shape != robots.shape
+        if fresh:
+            self._start(robots)
+            undecided = np.arange(len(self._key))
+        else:
+            assert previous is not None
+            undecided = self._spend(robots, previous)
+        self.last_redecided = len(undecided)
+        changed, old, new = self._reassign(undecided, robots)
+        self._update_moments(len(robots), fresh, readings, changed, old, new)
+        return self._result(robots)
+
+    def _reassign(
+        self, undecided: np.ndarray, robots: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Re-decide these sensors; return those that changed cell, their old and new cells."""
+        if not len(undecided):
+            return undecided, undecided, undecided
+        if self._pairs is None:
+            new = self._decide(undecided, robots)
+        else:
+            new = self._decide_by_pairs(undecided, robots)
+        old = self.assignment[undecided]
+        moved = (new != old).nonzero()[0]
+        if len(moved):
+            # Copy on write: the partition handed out last tick keeps its assignment.
+            self.assignment = self.assignment.copy()
+            self.assignment[undecided[moved]] = new[moved]
+            self.assignment.flags.writeable = False
+        return undecided[moved], old[moved], new[moved]
+
+    def _update_moments(
+        self,
+        n: int,
+        fresh: bool,
+        readings: np.ndarray | None,
+        changed: np.ndarray,
+        old: np.ndarray,
+        new: np.ndarray,
+    ) -> None:
+        """Sum the cell moments afresh, or move those of the sensors that changed cell."""
+        if readings is not None:
+            self.moments = _cell_sums(self.assignment, self._moment_weights(readings), n)
+            return
+        assert self._weights is not None
+        if fresh or self._since_refresh >= _REFRESH_EVERY:
+            self.moments = _cell_sums(self.assignment, self._weights, n)
+            self._since_refresh = 0
+            return
+        self._since_refresh += 1
+        if not len(changed):
+            return
+        weights = self._weights[changed]
+        if len(changed) <= _FEW_MOVES:
+            np.subtract.at(self.moments, old, weights)
+            np.add.at(self.moments, new, weights)
+        else:
+            self.moments += _cell_moves(old, new, weights, n)
+        # A cell left without a positive reading has exactly zero mass, whatever the rounding
+        # of the subtractions left, as the stateless partition has.
+        self.moments[self.moments[:, 4] == 0.0] = 0.0
+
+    def _start(self, robots: np.ndarray) -> None:
+        """Budgets and regions for a new set of robots; every sensor undecided."""
+        n = len(robots)
+        self._regions = Regions(self._sensors_xy.T, n)
+        self._budget = np.zeros(self._regions.count)
+        self._robot_regions = self._regions.of(robots)
+        if n > BRUTE_FORCE_MAX_ROBOTS:
+            self._pairs = np.zeros((len(self._key), 2), dtype=np.intp)
+            self._third = np.zeros(len(self._key))
+            self._budget_one = np.zeros(self._regions.count)
+        else:
+            self._pairs = None
+
+    def _spend(self, robots: np.ndarray, previous: np.ndarray) -> np.ndarray:
+        """Add this step to the budgets; return the sensors whose margin may have run out."""
+        regions = self._regions
+        step = robots - previous
+        step *= step
+        moves = np.sqrt(step[:, 0] + step[:, 1])
+        if regions.count == 1:
+            self._budget += _two_largest_sum(moves)
+            if self._pairs is not None:
+                self._budget_one += float(moves.max())
+            return (self._key <= self._budget[0] + self._tol).nonzero()[0]
+        now = regions.of(robots)
+        largest = regions.spread(moves, self._robot_regions, now)
+        self._robot_regions = now
+        self._budget += 2.0 * largest
+        if self._pairs is not None:
+            self._budget_one += largest
+        return (self._key <= self._budget[regions.of_sensor] + self._tol).nonzero()[0]
+
+    def _decide(self, undecided: np.ndarray, robots: np.ndarray) -> np.ndarray:
+        """Nearest robot of these sensors by the brute-force rule; store their keys."""
+        sx, sy = self._sensors_xy[:, undecided]
+        new, margin, nearest = nearest_two(sx, sy, robots)
+        self._store_keys(undecided, margin, nearest)
+        return new
+
+    def _store_keys(self, sensors: np.ndarray, margin: np.ndarray, nearest: np.ndarray) -> None:
+        regions = self._regions
+        if regions.count == 1:
+            self._key[sensors] = margin + self._budget[0]
+        else:
+            margin = np.minimum(margin, regions.reach - nearest)
+            self._key[sensors] = margin + self._budget[regions.of_sensor[sensors]]
+
+    def _decide_by_pairs(self, undecided: np.ndarray, robots: np.ndarray) -> np.ndarray:
+        """Many robots: settle a sensor between its last two nearest robots when it can.
+
+        Besides its two nearest robots, each sensor keeps a floor under every other robot's
+        distance: the third-nearest distance (capped by ``reach``) less the largest single step
+        of a robot near its region since. While the nearer of the pair, measured now with the
+        brute-force arithmetic, is nearer than that floor, no third robot can be nearest, and
+        the sensor is settled without a search; only the others go to the KD-tree.
+        """
+        assert self._pairs is not None
+        regions = self._regions
+        sx, sy = self._sensors_xy[:, undecided]
+        a, b = self._pairs[undecided, 0], self._pairs[undecided, 1]
+        dx, dy = sx - robots[a, 0], sy - robots[a, 1]
+        da2 = dx * dx + dy * dy
+        dx, dy = sx - robots[b, 0], sy - robots[b, 1]
+        db2 = dx * dx + dy * dy
+        a_first = (da2 < db2) | ((da2 == db2) & (a < b))  # the brute-force rule within the pair
+        near, other = np.where(a_first, a, b), np.where(a_first, b, a)
+        nearest = np.sqrt(np.minimum(da2, db2))
+        budget_one = self._budget_one[regions.of_sensor[undecided]]
+        floor = self._third[undecided] - budget_one
+        margin = np.minimum(np.sqrt(np.maximum(da2, db2)), floor) - nearest
+        unsettled = (floor <= nearest + self._tol).nonzero()[0]
+        if len(unsettled):
+            near[unsettled], other[unsettled], m, d1, d3 = nearest_three_kdtree(
+                sx[unsettled], sy[unsettled], robots
+            )
+            margin[unsettled], nearest[unsettled] = m, d1
+            self._third[undecided[unsettled]] = (
+                np.minimum(d3, regions.reach) + (budget_one[unsettled])
+            )
+        self._pairs[undecided, 0], self._pairs[undecided, 1] = near, other
+        self._store_keys(undecided, margin, nearest)
+        return near
+
+    def information_uncertainty(self, robots: np.ndarray) -> float:
+        """H1 (eq. 2 times Delta A) of the last update, from the cell moments in O(n).
+
+        sum_{j in V_i} phi_j |q_j - p_i|^2 = S2_i - 2 p_i . S1_i + |p_i|^2 S0_i, with every
+        coordinate taken from ``origin``.
+
+        Args:
+            robots: The positions given to the last update. Shape (n, 2) [m].
+        """
+        m = self.moments
+        p = robots - self.origin
+        s1 = m[:, 1:3]
+        total = m[:, 3].sum() - 2.0 * np.vdot(p, s1) + np.vdot(p, p * m[:, 0:1])
+        return float(total) * self.cell_area
+
+    def _moment_weights(self, readings: np.ndarray) -> np.ndarray:
+        readings = np.asarray(readings, dtype=float)
+        weights = np.empty((len(readings), _N_MOMENTS))
+        weights[:, 0] = readings
+        weights[:, 1:3] = readings[:, None] * self._rel
+        weights[:, 3] = readings * (self._rel[:, 0] ** 2 + self._rel[:, 1] ** 2)
+        weights[:, 4] = readings > 0.0
+        return weights
+
+    def _result(self, robots: np.ndarray) -> Partition:
+        m = self.moments
+        # A cell without a positive reading has exactly zero mass (see _update_moments), so it
+        # is the massless cell of centroids_from_moments, whose robot keeps its position.
+        centroids = centroids_from_moments(m[:, 0], m[:, 1:3], robots, self.origin)
+        return Partition(
+            assignment=self.assignment, masses=m[:, 0] * self.cell_area, centroids=centroids
+        )
+
+
+def _two_largest_sum(values: np.ndarray) -> float:
+    if len(values) < 2:
+        return float(values.sum())
+    if len(values) <= 64:  # for a few robots, Python beats a numpy partition's fixed overhead
+        first, second = sorted(values.tolist())[-2:]
+        return first + second
+    return float(np.partition(values, -2)[-2:].sum())
+
+
+def _cell_sums(assignment: np.ndarray, weights: np.ndarray, n: int) -> np.ndarray:
+    """Per-cell sums of the weight columns: shape (n, 5) from (m,) cells and (m, 5) weights."""
+    bins = (assignment[:, None] * _N_MOMENTS + _MOMENT_COLUMNS).ravel()
+    sums = np.bincount(bins, weights=weights.ravel(), minlength=n * _N_MOMENTS)
+    return sums.reshape(n, _N_MOMENTS)
+
+
+def _cell_moves(old: np.ndarray, new: np.ndarray, weights: np.ndarray, n: int) -> np.ndarray:
+    """Change of the per-cell sums when sensors of these weights move from old to new cells."""
+    return _cell_sums(np.concatenate((old, new)), np.concatenate((-weights, weights)), n)
