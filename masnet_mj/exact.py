@@ -30,6 +30,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from masnet_mj.field import density
+from masnet_mj.partition import centroids_from_moments
 from masnet_mj.voronoi import bounded_voronoi
 
 # Radon's 7-point rule on a triangle, degree 5: barycentric points and weights summing to 1.
@@ -107,18 +109,14 @@ def exact_partition(
         cells, Plumes(sources, amplitudes, decays), threshold, quadrature or Quadrature()
     )
     masses = sums[:, 0]
-    centroids = robots.copy()
-    # An empty or all-zero cell has no centroid (0/0): its robot keeps its own position as
-    # target, as in the discrete partition.
-    has_mass = masses > 0.0
-    centroids[has_mass] = sums[has_mass, 1:3] / masses[has_mass, None]
+    centroids = centroids_from_moments(masses, sums[:, 1:3], robots)
     return ExactPartition(cells=cells, masses=masses, centroids=centroids)
 
 
 class Plumes:
-    """The density phi(q) = sum_j A_j exp(-k_j |q - mu_j|^2), with a bound on its slope.
+    """The density phi(q) of :func:`masnet_mj.field.density`, with a bound on its slope.
 
-    Evaluated for all sources at once (the quadrature calls it once per refinement level).
+    The quadrature calls it once per refinement level, on all of that level's points.
 
     Args:
         sources: mu_j. Shape (s, 2) [m].
@@ -127,8 +125,8 @@ class Plumes:
     """
 
     def __init__(self, sources: np.ndarray, amplitudes: np.ndarray, decays: np.ndarray) -> None:
-        sources = np.asarray(sources, dtype=float).reshape(-1, 2)
-        self.sx, self.sy = sources[:, 0], sources[:, 1]
+        self.sources = np.asarray(sources, dtype=float).reshape(-1, 2)
+        self.sx, self.sy = self.sources[:, 0], self.sources[:, 1]
         self.amplitudes = np.asarray(amplitudes, dtype=float)
         self.decays = np.asarray(decays, dtype=float)
         # Where one plume's slope 2 A k r exp(-k r^2) peaks, and its value there.
@@ -136,9 +134,8 @@ class Plumes:
         self.peak_slope = self._slope(self.peak_r)
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
-        """phi at points. Shape (p,) from (p, 2)."""
-        d2 = (points[:, 0:1] - self.sx) ** 2 + (points[:, 1:2] - self.sy) ** 2
-        return np.exp(-self.decays * d2) @ self.amplitudes
+        """phi at points. Shape (p,) [density] from (p, 2) [m]."""
+        return density(points, self.sources, self.amplitudes, self.decays)
 
     def slope_bound(self, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
         """An upper bound of |grad phi| over each disc (centre, radius).
@@ -179,21 +176,8 @@ def polygon_moments(
         Per polygon: [integral rho, integral rho x, integral rho y]. Shape (len(polygons), 3).
     """
     quadrature = quadrature or Quadrature()
-    # Fan each convex polygon from its first vertex.
-    triangles, owners = [], []
-    for i, poly in enumerate(polygons):
-        poly = np.asarray(poly, dtype=float)
-        k = len(poly)
-        if k < 3:
-            continue
-        fan = np.stack([np.repeat(poly[:1], k - 2, axis=0), poly[1:-1], poly[2:]], axis=1)
-        triangles.append(fan)
-        owners.append(np.full(k - 2, i))
     sums = np.zeros((len(polygons), 3))
-    if not triangles:
-        return sums
-    tri = np.concatenate(triangles)  # (t, 3, 2)
-    owner = np.concatenate(owners)
+    tri, owner = _fan(polygons)
     while len(tri):
         longest = _longest_edge(tri)
         # Smooth enough for the rule? Halve every triangle larger than smooth_size.
@@ -225,6 +209,25 @@ def polygon_moments(
                 sums[:, c] += np.bincount(owner[done], weights=moments[:, c], minlength=len(sums))
         tri, owner = _subdivide(tri[split]), np.repeat(owner[split], 4)
     return sums
+
+
+def _fan(polygons: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Each convex polygon fanned into triangles from its first vertex; fewer than 3 give none.
+
+    Returns:
+        The triangles, shape (t, 3, 2) [m], and the index of the polygon each belongs to, shape
+        (t,) int.
+    """
+    triangles, owners = [np.zeros((0, 3, 2))], [np.zeros(0, dtype=np.intp)]
+    for i, poly in enumerate(polygons):
+        poly = np.asarray(poly, dtype=float)
+        k = len(poly)
+        if k < 3:
+            continue
+        fan = np.stack([np.repeat(poly[:1], k - 2, axis=0), poly[1:-1], poly[2:]], axis=1)
+        triangles.append(fan)
+        owners.append(np.full(k - 2, i, dtype=np.intp))
+    return np.concatenate(triangles), np.concatenate(owners)
 
 
 def _area(tri: np.ndarray) -> np.ndarray:

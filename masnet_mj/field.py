@@ -13,6 +13,9 @@ def density(
 ) -> np.ndarray:
     """Sum of Gaussian plumes, phi(q) = sum_j A_j exp(-k_j |q - mu_j|^2).
 
+    The one evaluation of the field: the sensors' readings and the exact baseline's quadrature
+    (:class:`masnet_mj.exact.Plumes`) both call it.
+
     Args:
         points: Query positions q. Shape (m, 2) [m].
         sources: Source positions mu_j. Shape (s, 2) [m].
@@ -24,6 +27,8 @@ def density(
     """
     points = np.asarray(points, dtype=float)
     out = np.zeros(len(points))
+    # One source at a time, in order: a matrix product may fuse the multiply-adds and round
+    # differently, and the readings' last bits, so whole runs, depend on this arithmetic.
     for mu, a, k in zip(np.asarray(sources, dtype=float), amplitudes, decays, strict=True):
         d2 = (points[:, 0] - mu[0]) ** 2 + (points[:, 1] - mu[1]) ** 2
         out += a * np.exp(-k * d2)

@@ -5,6 +5,7 @@ import pytest
 from scipy.special import erf
 
 from masnet_mj.exact import Plumes, Quadrature, exact_partition, polygon_moments
+from masnet_mj.field import density
 from masnet_mj.scenario import load_scenario
 from masnet_mj.simulation import Simulation
 from masnet_mj.voronoi import bounded_voronoi
@@ -32,6 +33,14 @@ def _gaussian_box_moments(box, mu, a, k):
 
 def _box(x0, y0, x1, y1):
     return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+
+
+def test_plumes_are_the_density_of_the_field_bit_for_bit():
+    # The exact baseline integrates the very field the sensors read.
+    points = np.random.default_rng(2).uniform(0.0, 1.0, (1000, 2))
+    np.testing.assert_array_equal(
+        Plumes(PAPER_SOURCES, A, K)(points), density(points, PAPER_SOURCES, A, K)
+    )
 
 
 def test_quadrature_of_a_smooth_plume_matches_the_closed_form():
