@@ -7,16 +7,33 @@ import numpy as np
 from masnet_mj.exceptions import MasnetError
 
 
-def grid_sensors(nx: int, ny: int, size: float = 1.0) -> np.ndarray:
-    """A regular grid of sensors at the centres of nx x ny equal cells of the arena.
+def grid_cell_centres(nx: int, ny: int, size: float = 1.0) -> np.ndarray:
+    """The centres of nx x ny equal cells of the square arena [0, size]^2.
+
+    Point r * nx + c is the centre of column c and row r, at ((c + 0.5) size / nx,
+    (r + 0.5) size / ny): reshaped to (ny, nx), row 0 lies along y ~ 0.
+
+    Args:
+        nx: Cells along x.
+        ny: Cells along y.
+        size: Side of the arena [m].
 
     Returns:
-        Sensor positions, row-major (x varies fastest). Shape (nx * ny, 2) [m].
+        Row-major (x varies fastest). Shape (nx * ny, 2) [m].
     """
     xs = (np.arange(nx) + 0.5) * (size / nx)
     ys = (np.arange(ny) + 0.5) * (size / ny)
     gx, gy = np.meshgrid(xs, ys)
     return np.column_stack([gx.ravel(), gy.ravel()])
+
+
+def grid_sensors(nx: int, ny: int, size: float = 1.0) -> np.ndarray:
+    """A regular grid of sensors at the centres of nx x ny equal cells of the arena.
+
+    Returns:
+        Sensor positions, as :func:`grid_cell_centres`. Shape (nx * ny, 2) [m].
+    """
+    return grid_cell_centres(nx, ny, size)
 
 
 def random_sensors(count: int, rng: np.random.Generator, size: float = 1.0) -> np.ndarray:

@@ -1,7 +1,7 @@
 import numpy as np
 
 from masnet_mj.field import density, sensor_readings, threshold
-from masnet_mj.placement import grid_sensors, random_sensors, random_start
+from masnet_mj.placement import grid_cell_centres, grid_sensors, random_sensors, random_start
 
 SOURCES = np.array([[0.3, 0.3], [0.7, 0.7]])
 A = np.array([0.6, 0.6])
@@ -45,6 +45,14 @@ def test_grid_sensors_are_cell_centres():
     assert s.shape == (8, 2)
     np.testing.assert_allclose(sorted(set(s[:, 0])), [0.125, 0.375, 0.625, 0.875])
     np.testing.assert_allclose(sorted(set(s[:, 1])), [0.25, 0.75])
+
+
+def test_grid_cell_centres_are_row_major_from_the_lower_left():
+    centres = grid_cell_centres(4, 2, size=2.0).reshape(2, 4, 2)  # (row, column, xy)
+    np.testing.assert_array_equal(centres[0, :, 0], [0.25, 0.75, 1.25, 1.75])
+    np.testing.assert_array_equal(centres[:, 0, 1], [0.5, 1.5])  # row 0 along y ~ 0
+    np.testing.assert_array_equal(centres[1, 3], [1.75, 1.5])
+    np.testing.assert_array_equal(grid_sensors(4, 2, 2.0), centres.reshape(-1, 2))
 
 
 def test_random_sensors_inside_arena_and_seeded():
