@@ -167,7 +167,7 @@ def bench_ticks(
         redecided.append(tracker.last_redecided)
         robots.step(targets.positions)
     steady = times[1 : ticks + 1]
-    out = {
+    out: dict[str, object] = {
         "median": statistics.median(steady),
         "p90": percentile(steady, 90),
         "cold_ms": times[0],
