@@ -1,0 +1,31 @@
+"""Reference shaping between the policy's targets and the PD law.
+
+A :class:`ReferenceFilter` turns the targets of a tick into the reference the PD law tracks.
+``safety.mode = "none"`` is :class:`PassThrough`: the reference is the target itself, at rest.
+``safety.mode = "mink"`` is :class:`MinkSafety`: a differential-IK step with mink that keeps the
+references collision-free, inside the arena and speed-limited.
+
+Modules: :mod:`~masnet_mj.safety.base` (the reference, the base, the two solver-free
+references), :mod:`~masnet_mj.safety.tuning` (the gains, derived from the PD law),
+:mod:`~masnet_mj.safety.mink_layer` (the mink layer) and :mod:`~masnet_mj.safety.closed_form`
+(its fast path). The package is the only part of masnet-mj that imports mink. The why and the
+measured figures are in docs/safety.md.
+"""
+
+from masnet_mj.safety.base import PassThrough, Reference, ReferenceFilter, hold
+from masnet_mj.safety.closed_form import DAMPING, SeparableStep
+from masnet_mj.safety.mink_layer import SOLVER, MinkSafety
+from masnet_mj.safety.tuning import Tuning, derive_tuning
+
+__all__ = [
+    "DAMPING",
+    "SOLVER",
+    "MinkSafety",
+    "PassThrough",
+    "Reference",
+    "ReferenceFilter",
+    "SeparableStep",
+    "Tuning",
+    "derive_tuning",
+    "hold",
+]

@@ -1,0 +1,73 @@
+"""The reference a filter hands the PD law, the one-method base of the filters, and the two
+references that need no solver: the target itself, and holding still.
+
+Plain numpy: neither mujoco nor mink is imported here.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Reference(NamedTuple):
+    """What the PD law tracks this tick.
+
+    Attributes:
+        positions: Reference positions r. Shape (n, 2) [m].
+        velocities: Reference velocities dr/dt. Shape (n, 2) [m/s].
+        failed: True when the filter could not solve and fell back to holding positions.
+        solve_ms: Wall time of the filter for this tick [ms].
+    """
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    failed: bool
+    solve_ms: float
+
+
+class ReferenceFilter(abc.ABC):
+    """Base of the reference filters: one method to implement."""
+
+    @abc.abstractmethod
+    def filter(
+        self, positions: np.ndarray, velocities: np.ndarray, targets: np.ndarray, gains: np.ndarray
+    ) -> Reference:
+        """Shape this tick's reference.
+
+        Args:
+            positions: Robot positions p. Shape (n, 2) [m].
+            velocities: Robot velocities. Shape (n, 2) [m/s].
+            targets: The policy's targets. Shape (n, 2) [m].
+            gains: The policy's factor on kp per robot (1 for CVT). Shape (n,).
+        """
+
+
+class PassThrough(ReferenceFilter):
+    """No shaping: the PD law tracks the target itself, with zero reference velocity."""
+
+    def filter(
+        self, positions: np.ndarray, velocities: np.ndarray, targets: np.ndarray, gains: np.ndarray
+    ) -> Reference:
+        return Reference(
+            positions=targets, velocities=np.zeros_like(targets), failed=False, solve_ms=0.0
+        )
+
+
+def hold(positions: np.ndarray, solve_ms: float) -> Reference:
+    """The fallback reference: every robot holds where it is, at rest (``failed=True``).
+
+    The PD law then brakes each robot to a stop, which is safe whatever made the solve fail.
+
+    Args:
+        positions: Robot positions p. Shape (n, 2) [m]; copied, not kept.
+        solve_ms: Wall time spent before giving up [ms].
+    """
+    return Reference(
+        positions=positions.copy(),
+        velocities=np.zeros_like(positions),
+        failed=True,
+        solve_ms=solve_ms,
+    )

@@ -1,0 +1,278 @@
+"""mink's IK step in closed form, for slide-joint robots, whenever no collision row binds.
+
+:class:`SeparableStep` is a fast path of :class:`~masnet_mj.safety.mink_layer.MinkSafety`'s QP,
+kept honest by tests that compare it with the QP on random configurations and at every tick of
+a real run (tests/test_safety_closed_form.py).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mink
+import mujoco
+import numpy as np
+
+from masnet_mj.safety.tuning import Tuning
+
+#: solve_ik's Levenberg-Marquardt damping on every dof (mink's default, passed explicitly
+#: because the closed form depends on it).
+DAMPING = 1e-12
+
+
+class SeparableStep:
+    """mink's IK step in closed form, whenever no collision row binds.
+
+    For robots on two slide joints each, mink's QP (as :class:`MinkSafety` builds it) is
+
+        min_dq  sum_k (w_k + damping) dq_k^2 / 2 - w_k alpha_k e_k dq_k
+        s.t.    lo_k <= dq_k <= hi_k,   G dq <= h,
+
+    over the displacement dq = v dt, one k per slide joint: the centre site's translation
+    Jacobian is the identity on the robot's own two joints and zero elsewhere, so each
+    FrameTask (position cost c, weight w = c^2, no LM damping) adds w alpha (target - site)
+    to one dof only; ``damping`` is solve_ik's Levenberg-Marquardt term; lo and hi are
+    VelocityLimit's -+ max_speed dt and ConfigurationLimit's gain (range end - q); G dq <= h are
+    the collision rows. Without the rows the problem is separable, and its optimum is
+    dq* = clip(w alpha e / (w + damping), lo, hi). If dq* also satisfies every collision row, it
+    is feasible for the full problem and optimal for a relaxation of it, hence the full problem's
+    (unique, the objective being strictly convex) optimum. Otherwise :meth:`solve` returns None
+    and the caller solves the QP.
+
+    The rows are mink 1.3's for sphere hulls (CollisionAvoidanceLimit with mj_geomDistance):
+    for a pair (a, b) at centre distance d_c, gap d = d_c - r_a - r_b < detection distance and
+    unit normal n from a to b, n . (dq_a - dq_b) <= gain (d - min_distance) / dt, or <= 0 once
+    d <= min_distance. Pairs out of range have no row.
+
+    Construct it with :meth:`build`, which checks that the scene has this shape and reads the
+    arrays below from mink's own tasks and limits, so that the rows are mink's rows.
+
+    Args:
+        site_offset: Centre site minus slide-joint position per robot. Shape (n, 2) [m].
+        weight: Task weight w = c^2 per slide joint. Shape (n, 2).
+        lower: Lower end of each slide joint's range. Shape (n, 2) [m].
+        upper: Upper end of each slide joint's range. Shape (n, 2) [m].
+        step_limit: VelocityLimit's bound on |dq| per slide joint. Shape (n, 2) [m].
+        pairs: The collision pairs, as robot indices, in mink's order. Shape (m, 2) int.
+        radius_sum: Sum of the two hull radii per pair. Shape (m,) [m].
+        tuning: The gains mink's limits were built with; dt, min_distance,
+            configuration_gain, collision_gain and detection_distance are read here.
+    """
+
+    #: A pair counts as in range up to this far beyond the detection distance [m], and a row as
+    #: satisfied only with this much to spare [m of dq]: far above the rounding of the two
+    #: computations (1e-16), so that the closed form is never taken where mink's own rows would
+    #: disagree with it. Near-ties fall back to the QP, which gives the same answer anyway.
+    RANGE_SLACK = 1e-9
+    ROW_SLACK = 1e-12
+
+    def __init__(
+        self,
+        *,
+        site_offset: np.ndarray,
+        weight: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        step_limit: np.ndarray,
+        pairs: np.ndarray,
+        radius_sum: np.ndarray,
+        tuning: Tuning,
+    ) -> None:
+        self.site_offset = site_offset
+        self.task_scale = weight / (weight + DAMPING)
+        self.step_limit = step_limit
+        self.configuration_gain = tuning.configuration_gain
+        self.first, self.second = pairs[:, 0], pairs[:, 1]
+        self.radius_sum = radius_sum
+        self.min_distance = tuning.min_distance
+        self.dt = tuning.dt
+        # Folded constants of solve().
+        self.lowest_step = -step_limit
+        self.lower_scaled = tuning.configuration_gain * lower
+        self.upper_scaled = tuning.configuration_gain * upper
+        self.row_scale = tuning.collision_gain / tuning.dt
+        self.near_centre_distance = radius_sum + tuning.detection_distance + self.RANGE_SLACK
+
+    @classmethod
+    def build(
+        cls,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        *,
+        qpos_adr: np.ndarray,
+        dof_adr: np.ndarray,
+        site_ids: Sequence[int],
+        hull_geoms: np.ndarray,
+        tasks: Sequence[mink.FrameTask],
+        limits: tuple[
+            mink.ConfigurationLimit, mink.VelocityLimit, mink.CollisionAvoidanceLimit | None
+        ],
+        tuning: Tuning,
+    ) -> SeparableStep | None:
+        """The closed form of the QP mink builds from these tasks and limits, or None when the
+        scene is not of that shape.
+
+        It applies when every joint of the model is a slide joint (so Jacobians and orientations
+        do not depend on q), each robot's two joints are all the dofs it moves, its centre site's
+        translation Jacobian is the identity on them and its frame is aligned with the world
+        (mink's task Jacobian is in the site frame), the tasks have no LM damping, the hulls are
+        spheres, and the limits are built with ``tuning``'s gains and no bound relaxation.
+
+        Args:
+            model: The compiled scene.
+            data: Its data, with kinematics computed (mink's ``Configuration.update``).
+            qpos_adr: qpos addresses of (slide_x, slide_y) per robot. Shape (n, 2) int.
+            dof_adr: Their qvel addresses. Shape (n, 2) int.
+            site_ids: Each robot's centre site id, in robot order.
+            hull_geoms: Collision geom id of each robot's hull. Shape (n,) int.
+            tasks: The robots' FrameTasks, in robot order.
+            limits: The QP's ConfigurationLimit, VelocityLimit and CollisionAvoidanceLimit
+                (None for a single robot).
+            tuning: The gains the limits were built with.
+        """
+        configuration_limit, velocity_limit, collision_limit = limits
+        hulls = np.asarray(hull_geoms, dtype=int)
+        if not (
+            _kinematics_separate(model, data, dof_adr, site_ids)
+            and all(task.lm_damping == 0.0 for task in tasks)
+            and configuration_limit.gain == tuning.configuration_gain
+            and _hulls_are_matching_spheres(model, data, qpos_adr, hulls)
+        ):
+            return None
+        rows = _collision_pairs(model, hulls, collision_limit, tuning)
+        if rows is None:
+            return None
+        q = data.qpos[qpos_adr]
+        step_limit = np.full(model.nv, np.inf)
+        step_limit[velocity_limit.indices] = velocity_limit.limit * tuning.dt
+        return cls(
+            site_offset=data.site_xpos[list(site_ids), :2] - q,
+            weight=np.array([task.cost[:2] for task in tasks]) ** 2,
+            lower=configuration_limit.lower[qpos_adr],
+            upper=configuration_limit.upper[qpos_adr],
+            step_limit=step_limit[dof_adr],
+            pairs=rows[0],
+            radius_sum=rows[1],
+            tuning=tuning,
+        )
+
+    def solve(
+        self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
+    ) -> np.ndarray | None:
+        """The QP's velocity, if no collision row binds; else None.
+
+        Args:
+            positions: Robot positions p (the slide joints' qpos). Shape (n, 2) [m].
+            targets: The tasks' targets. Shape (n, 2) [m].
+            alpha: Task gain per robot. Shape (n,).
+
+        Returns:
+            The velocity v = dq / dt per robot, shape (n, 2) [m/s], or None when the closed
+            form is not the QP's optimum (or cannot be trusted: non-finite input, a box that is
+            empty, hulls that overlap).
+        """
+        # About 25 numpy calls on (n, 2) arrays, each costing its call overhead more than its
+        # arithmetic: constants are folded in __init__ and pair rows are formed only in range.
+        step = self.task_scale * alpha[:, None] * (targets - positions - self.site_offset)
+        if not np.isfinite(step).all():
+            return None
+        scaled = self.configuration_gain * positions
+        lo = np.maximum(self.lowest_step, self.lower_scaled - scaled)
+        hi = np.minimum(self.step_limit, self.upper_scaled - scaled)
+        # An empty box (a robot pushed beyond its joint range) makes the QP infeasible: mink
+        # reports that itself.
+        if (lo > hi).any():
+            return None
+        step = np.clip(step, lo, hi)
+        if len(self.first) and not self._rows_hold(positions, step):
+            return None
+        return step / self.dt
+
+    def _rows_hold(self, positions: np.ndarray, step: np.ndarray) -> bool:
+        """Whether the displacement meets every collision row of the pairs in range, with
+        ROW_SLACK to spare.
+
+        Args:
+            positions: Robot positions p. Shape (n, 2) [m].
+            step: The clipped displacement dq per robot. Shape (n, 2) [m].
+        """
+        offset = positions[self.second] - positions[self.first]
+        centre_distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
+        near = np.flatnonzero(centre_distance < self.near_centre_distance)
+        if not near.size:
+            return True
+        centre_distance = centre_distance[near]
+        gap = centre_distance - self.radius_sum[near]
+        # Touching or overlapping hulls: mink's normal flips or is undefined there.
+        if (gap <= 0.0).any():
+            return False
+        relative = step[self.first[near]] - step[self.second[near]]
+        closing = np.einsum("ij,ij->i", offset[near], relative) / centre_distance
+        # gain (gap - min_distance) / dt beyond min_distance, 0 within it.
+        room = np.maximum(self.row_scale * (gap - self.min_distance), 0.0)
+        return not (closing > room - self.ROW_SLACK).any()
+
+
+def _kinematics_separate(
+    model: mujoco.MjModel, data: mujoco.MjData, dof_adr: np.ndarray, site_ids: Sequence[int]
+) -> bool:
+    """Whether every joint slides, the robots' joints are all the dofs, and each centre site
+    moves exactly with its own two joints, in a frame aligned with the world."""
+    slide = mujoco.mjtJoint.mjJNT_SLIDE
+    if model.nv != 2 * len(dof_adr) or not np.all(model.jnt_type == slide):
+        return False
+    jacp = np.empty((3, model.nv))
+    for i, site in enumerate(site_ids):
+        mujoco.mj_jacSite(model, data, jacp, None, site)
+        expected = np.zeros((3, model.nv))
+        expected[0, dof_adr[i, 0]] = expected[1, dof_adr[i, 1]] = 1.0
+        if not np.array_equal(jacp, expected):
+            return False
+        if not np.allclose(data.site_xmat[site], np.eye(3).ravel(), rtol=0.0, atol=1e-15):
+            return False
+    return True
+
+
+def _hulls_are_matching_spheres(
+    model: mujoco.MjModel, data: mujoco.MjData, qpos_adr: np.ndarray, hulls: np.ndarray
+) -> bool:
+    """Whether the hulls are spheres, each at the same offset from its robot's (q, 0).
+
+    mj_geomDistance measures between hull centres in 3-D; with every hull at the same offset
+    from its robot's (q, 0), that is the distance between the positions.
+    """
+    if not np.all(model.geom_type[hulls] == mujoco.mjtGeom.mjGEOM_SPHERE):
+        return False
+    hull_centre_offset = data.geom_xpos[hulls].copy()
+    hull_centre_offset[:, :2] -= data.qpos[qpos_adr]
+    return bool(np.all(hull_centre_offset == hull_centre_offset[0]))
+
+
+def _collision_pairs(
+    model: mujoco.MjModel,
+    hulls: np.ndarray,
+    collision_limit: mink.CollisionAvoidanceLimit | None,
+    tuning: Tuning,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """mink's collision pairs as robot indices, shape (m, 2) int, and their radius sums, shape
+    (m,) [m]; None when mink's rows are not the ones :meth:`SeparableStep.solve` evaluates."""
+    if collision_limit is None:  # a single robot: no pairs, no rows
+        return np.zeros((0, 2), dtype=int), np.zeros(0)
+    if (
+        collision_limit.gain != tuning.collision_gain
+        or collision_limit.collision_detection_distance != tuning.detection_distance
+        or collision_limit.minimum_distance_from_collisions != tuning.min_distance
+        or collision_limit.bound_relaxation != 0.0
+    ):
+        return None
+    robot_of_geom = {int(g): i for i, g in enumerate(hulls)}
+    # mink's own pair list, in its (lower geom id, higher geom id) order, so that the rows are
+    # its rows; a pair with a non-hull geom would have rows this does not know.
+    geom_pairs = collision_limit.geom_id_pairs
+    if any(a not in robot_of_geom or b not in robot_of_geom for a, b in geom_pairs):
+        return None
+    pairs = np.array(
+        [(robot_of_geom[a], robot_of_geom[b]) for a, b in geom_pairs], dtype=int
+    ).reshape(-1, 2)
+    radius = model.geom_size[hulls, 0]
+    return pairs, radius[pairs[:, 0]] + radius[pairs[:, 1]]
