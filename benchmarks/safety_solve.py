@@ -1,4 +1,4 @@
-"""Time per safety solve: one mink IK step for 12 robots and for 50 (the README's figures).
+"""Time per safety solve: one mink IK step for 12 robots and for 50 (figures: docs/safety.md).
 
 Runs ``paper-static-consensus`` with ``safety.mode = "mink"`` and records the wall time of the
 safety filter at every control tick, from the packed start (every pair in range) to the spread

@@ -109,8 +109,7 @@ class SeparableStep:
         ],
         tuning: Tuning,
     ) -> SeparableStep | None:
-        """The closed form of the QP mink builds from these tasks and limits, or None when the
-        scene is not of that shape.
+        """The closed form of mink's QP over these tasks and limits, or None if it does not apply.
 
         It applies when every joint of the model is a slide joint (so Jacobians and orientations
         do not depend on q), each robot's two joints are all the dofs it moves, its centre site's

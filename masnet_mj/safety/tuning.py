@@ -82,8 +82,8 @@ def derive_tuning(
     mink writes every limit on the displacement dq = v dt. ConfigurationLimit bounds it by
     gain * (room left), so its gain is rate * dt. CollisionAvoidanceLimit (mink 1.3) bounds it by
     gain * (gap - min_distance) / dt, a velocity bound of gain * (...) / dt^2, so its gain is
-    rate * dt^2 (tests/test_safety.py's test_closing_speed_of_a_pair_is_bounded_by_its_gap pins
-    this). Both are capped at 1, mink's largest.
+    rate * dt^2 (pinned by test_closing_speed_of_a_pair_is_bounded_by_its_gap in
+    tests/test_safety_mink_layer.py). Both are capped at 1, mink's largest.
 
     A pair that comes into range already closing at w still stops short iff w <= |r_fast| s,
     with r_fast the fast root of the equation above. Two robots close at most at

@@ -1,0 +1,215 @@
+"""The closed-form step is the QP's own answer whenever no collision row binds, and only then:
+on random configurations and at every tick of a real run."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import mink
+import numpy as np
+import pytest
+from safety_cases import HULL_DIAMETER, SCENARIOS, SEED, mink_filter, mink_scenario, mink_world
+
+from masnet_mj import safety
+from masnet_mj.safety import SeparableStep, Tuning, derive_tuning
+from masnet_mj.scenario import ROBOT_RADIUS, load_scenario
+from masnet_mj.simulation import Simulation, make_reference_filter
+from masnet_mj.world import robot_prefix
+
+# --------------------------------------------------------------------------------------------
+# The closed form: the QP's own answer whenever no collision row binds, and only then.
+
+
+def random_layout(rng: np.random.Generator, n: int, box: float, gap: float) -> np.ndarray:
+    """n centres in [0.02, 0.02 + box]^2, every two at least HULL_DIAMETER + gap apart."""
+    positions: list[np.ndarray] = []
+    while len(positions) < n:
+        c = rng.uniform(0.02, 0.02 + box, 2)
+        if all(np.linalg.norm(c - q) >= HULL_DIAMETER + gap for q in positions):
+            positions.append(c)
+    return np.array(positions)
+
+
+def both_ways(
+    layer: safety.MinkSafety, p: np.ndarray, targets: np.ndarray, gains: np.ndarray
+) -> tuple[safety.Reference, safety.Reference, bool]:
+    """The reference with the fast path, the QP's, and whether the fast path was taken."""
+    layer.fast_path = True
+    before = layer.fast_solves
+    fast = layer.filter(p, np.zeros_like(p), targets, gains)
+    taken = layer.fast_solves == before + 1
+    layer.fast_path = False
+    qp = layer.filter(p, np.zeros_like(p), targets, gains)
+    layer.fast_path = True
+    return fast, qp, taken
+
+
+def layout_case(case: str, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Positions and targets of one random configuration of a kind. Shapes (n, 2) [m]."""
+    lo, hi = ROBOT_RADIUS, 1.0 - ROBOT_RADIUS
+    if case == "far-apart":  # every pair beyond the detection distance, near targets
+        p = random_layout(rng, 6, 0.96, 0.2)
+        return p, p + rng.normal(0.0, 0.01, p.shape)
+    if case == "near-walls":  # each on a wall (some just beyond its range), target beyond it
+        while True:
+            p = random_layout(rng, 6, 0.96, 0.0)
+            targets = rng.uniform(0.0, 1.0, p.shape)
+            axis = rng.integers(0, 2, len(p))
+            rows = np.arange(len(p))
+            upper_side = p[rows, axis] > 0.5
+            offset = rng.uniform(-1e-4, 0.01, len(p))
+            p[rows, axis] = np.where(upper_side, hi - offset, lo + offset)
+            targets[rows, axis] = np.where(upper_side, 1.2, -0.2)
+            centre_distance = np.linalg.norm(p[:, None] - p[None], axis=-1) + np.eye(len(p))
+            if centre_distance.min() > 0.12:  # beyond the detection distance: a wall case only
+                return p, targets
+    if case == "speed-cap":  # far targets: the velocity box binds, pairs out of range
+        p = random_layout(rng, 6, 0.96, 0.2)
+        return p, rng.uniform(0.0, 1.0, p.shape)
+    if case == "packed":  # the paper's start box: pairs in range, targets pulling them together
+        p = random_layout(rng, 8, 0.2, 0.005)
+        return p, p[rng.permutation(len(p))]
+    if case == "packed-gentle":  # pairs in range, small moves: rows checked, most not binding
+        p = random_layout(rng, 8, 0.2, 0.005)
+        return p, p + rng.normal(0.0, 0.001, p.shape)
+    raise AssertionError(case)
+
+
+@pytest.mark.parametrize(
+    "case", ["far-apart", "near-walls", "speed-cap", "packed", "packed-gentle"]
+)
+def test_fast_path_equals_the_qp(case: str) -> None:
+    rng = np.random.default_rng([SEED, 4])
+    taken = 0
+    trials = 40
+    for _ in range(trials):
+        p, targets = layout_case(case, rng)
+        layer = mink_filter(mink_scenario(np.clip(p, 0.02, 0.98).tolist()))
+        gains = rng.choice([1.0, 0.8, 0.3], len(p))
+        fast, qp, fast_taken = both_ways(layer, p, targets, gains)
+        assert fast.failed == qp.failed
+        np.testing.assert_allclose(fast.velocities, qp.velocities, rtol=0.0, atol=1e-8)
+        np.testing.assert_allclose(fast.positions, qp.positions, rtol=0.0, atol=1e-8 * layer.dt)
+        taken += fast_taken
+    if case == "packed":
+        # Targets across the pack bind collision rows nearly always: the QP must answer.
+        assert taken < trials // 2
+    elif case == "packed-gentle":
+        # Rows in range are evaluated, and both outcomes occur.
+        assert 0 < taken < trials
+    else:
+        assert taken == trials
+
+
+def test_fast_path_is_refused_where_a_collision_row_binds() -> None:
+    p = np.array([[0.40, 0.5], [0.46, 0.5]])
+    layer = mink_filter(mink_scenario(p.tolist()))
+    fast, qp, taken = both_ways(layer, p, p[::-1].copy(), np.ones(2))
+    assert not taken
+    assert layer.qp_solves == 2
+    # The relaxed optimum (each robot at the speed cap toward the other) is not what the QP
+    # gives: the row binds, and the reference closes only as the gap allows.
+    assert qp.velocities[0, 0] - qp.velocities[1, 0] < 2 * 0.1 - 1e-3
+    np.testing.assert_allclose(fast.velocities, qp.velocities, atol=1e-8)
+
+
+def test_every_reference_of_a_run_is_the_qps() -> None:
+    scenario = load_scenario(SCENARIOS / "paper-static-consensus.toml", duration=8.0)
+    sim = Simulation(scenario)
+    layer = sim.safety
+    assert isinstance(layer, safety.MinkSafety)
+    check = make_reference_filter(scenario, sim.world)
+    assert isinstance(check, safety.MinkSafety)
+    check.fast_path = False
+    differences: list[float] = []
+
+    def compare(state: Any) -> None:
+        if state.targets is None:
+            return
+        qp = check.filter(
+            state.positions, state.velocities, state.targets.positions, state.targets.gains
+        )
+        assert qp.failed == state.reference.failed
+        differences.append(float(np.max(np.abs(qp.velocities - state.reference.velocities))))
+
+    sim.run(observers=[compare])
+    assert len(differences) == scenario.n_ticks
+    assert max(differences) <= 1e-8
+    # Both branches ran: rows bind in the packed start, not once the robots have spread.
+    assert layer.fast_solves > 0 and layer.qp_solves > 0
+    assert layer.fast_solves + layer.qp_solves == scenario.n_ticks
+
+
+# --------------------------------------------------------------------------------------------
+# Built from explicit arguments, without a layer.
+
+SHIPPED_TUNING = derive_tuning(kp=8.0, kd=5.0, dt=0.02, max_speed=0.1, min_distance=0.005)
+
+
+def two_robots(tuning: Tuning) -> SeparableStep:
+    """Two robots in the unit arena, centre site on the joints, unit task weights."""
+    return SeparableStep(
+        site_offset=np.zeros((2, 2)),
+        weight=np.ones((2, 2)),
+        lower=np.full((2, 2), ROBOT_RADIUS),
+        upper=np.full((2, 2), 1.0 - ROBOT_RADIUS),
+        step_limit=np.full((2, 2), tuning.max_speed * tuning.dt),
+        pairs=np.array([[0, 1]]),
+        radius_sum=np.array([HULL_DIAMETER]),
+        tuning=tuning,
+    )
+
+
+def test_closed_form_is_the_clipped_task_step_when_no_row_binds() -> None:
+    t = SHIPPED_TUNING
+    p = np.array([[0.2, 0.2], [0.8, 0.8]])
+    targets = p + np.array([[0.001, -0.002], [-0.5, 0.0]])
+    alpha = t.approach_fraction(np.array([1.0, 0.3]))
+    v = two_robots(t).solve(p, targets, alpha)
+    assert v is not None
+    step = np.clip(alpha[:, None] * (targets - p), -t.max_speed * t.dt, t.max_speed * t.dt)
+    np.testing.assert_allclose(v, step / t.dt, rtol=1e-11, atol=0.0)
+    assert v[1, 0] == -t.max_speed  # the far target: the speed cap binds
+
+
+def test_closed_form_refuses_a_binding_row_but_lets_the_pair_part() -> None:
+    t = SHIPPED_TUNING
+    step = two_robots(t)
+    p = np.array([[0.40, 0.5], [0.46, 0.5]])
+    alpha = t.approach_fraction(np.ones(2))
+    assert step.solve(p, p[::-1].copy(), alpha) is None
+    parting = step.solve(p, p + np.array([[-0.01, 0.0], [0.01, 0.0]]), alpha)
+    assert parting is not None
+    assert parting[0, 0] < 0.0 < parting[1, 0]
+
+
+@pytest.mark.parametrize(
+    "changed", ["configuration_gain", "collision_gain", "detection_distance", "min_distance"]
+)
+def test_closed_form_is_refused_when_mink_limits_differ_from_its_tuning(changed: str) -> None:
+    scenario = mink_scenario([[0.3, 0.3], [0.6, 0.6], [0.3, 0.7]])
+    world = mink_world(scenario)
+    layer = mink_filter(scenario, world)
+    model = layer.configuration.model
+    configuration_limit, velocity_limit, collision = layer.limits
+    assert isinstance(configuration_limit, mink.ConfigurationLimit)
+    assert isinstance(velocity_limit, mink.VelocityLimit)
+    assert isinstance(collision, safety.mink_layer._ActivePairs)
+
+    def build(tuning: Tuning) -> SeparableStep | None:
+        return SeparableStep.build(
+            model,
+            layer.configuration.data,
+            qpos_adr=world.qpos_adr,
+            dof_adr=world.dof_adr,
+            site_ids=[model.site(f"{robot_prefix(i)}center").id for i in range(3)],
+            hull_geoms=world.hull_geom_ids,
+            tasks=layer.tasks,
+            limits=(configuration_limit, velocity_limit, collision.limit),
+            tuning=tuning,
+        )
+
+    assert build(layer.tuning) is not None
+    other = dataclasses.replace(layer.tuning, **{changed: 1.5 * getattr(layer.tuning, changed)})
+    assert build(other) is None
