@@ -34,8 +34,7 @@ class _ActivePairs(mink.Limit):
     their narrow phase). With n robots that is n (n - 1) / 2 rows, nearly all inactive, which the
     dense QP solver would carry through every iteration; only the finite rows reach the QP.
     (Building a new limit each tick from the pairs in range gives the same rows, but its
-    per-pair set-up in Python costs more than it saves: measured 1.9 ms against 1.2 ms per solve
-    for 12 packed robots.)
+    per-pair set-up in Python costs more than it saves; figures in docs/safety.md.)
     """
 
     def __init__(self, limit: mink.CollisionAvoidanceLimit) -> None:
