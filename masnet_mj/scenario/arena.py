@@ -1,0 +1,36 @@
+"""The arena and the robot hull: the geometry that scenario values are checked against."""
+
+from __future__ import annotations
+
+#: Side of the square arena V = (0, ARENA_SIZE)^2 [m]. The paper's region is the unit square.
+ARENA_SIZE = 1.0
+#: Hull radius of a robot [m]; must match ``models/robot.xml`` (checked by the model tests).
+ROBOT_RADIUS = 0.02
+
+#: A point of the plane (x, y) [m].
+Vec2 = tuple[float, float]
+
+
+def hull_region(box: tuple[Vec2, Vec2]) -> tuple[Vec2, Vec2]:
+    """``box`` shrunk so that a hull centred in it lies inside the arena.
+
+    Args:
+        box: ``((xmin, ymin), (xmax, ymax))`` [m].
+
+    Returns:
+        The shrunk box, same layout [m]; empty (min >= max) if no hull fits.
+    """
+    (x0, y0), (x1, y1) = box
+    lo, hi = ROBOT_RADIUS, ARENA_SIZE - ROBOT_RADIUS
+    return (max(x0, lo), max(y0, lo)), (min(x1, hi), min(y1, hi))
+
+
+def in_arena(point: Vec2) -> bool:
+    """Whether ``point`` [m] lies in the closed arena [0, ARENA_SIZE]^2."""
+    return all(0.0 <= v <= ARENA_SIZE for v in point)
+
+
+def hull_in_arena(point: Vec2) -> bool:
+    """Whether a hull centred at ``point`` [m] lies inside the arena (touching allowed)."""
+    lo, hi = ROBOT_RADIUS, ARENA_SIZE - ROBOT_RADIUS
+    return all(lo <= v <= hi for v in point)

@@ -1,0 +1,135 @@
+"""Checks that involve several keys: within one section, and across sections.
+
+Each config dataclass calls its section's check from ``__post_init__``, after
+:func:`~masnet_mj.scenario.values.check_fields` has checked every value on its own; checks that
+span sections (the robot count the graph needs, kd with mink) run in ``Scenario.__post_init__``.
+A failure raises :class:`~masnet_mj.exceptions.ScenarioError` whose source is the class being
+built and whose key is the one to change.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, NoReturn
+
+from masnet_mj.exceptions import ScenarioError
+from masnet_mj.policies.registry import policy_class
+from masnet_mj.scenario.arena import ARENA_SIZE, ROBOT_RADIUS, hull_in_arena, hull_region
+
+if TYPE_CHECKING:
+    from masnet_mj.scenario.config import (
+        ControlConfig,
+        PolicyConfig,
+        RobotConfig,
+        Scenario,
+        SourceConfig,
+    )
+
+
+def _fail(source: object, key: str, reason: str) -> NoReturn:
+    raise ScenarioError(type(source).__name__, key, reason)
+
+
+def check_sources(s: SourceConfig) -> None:
+    """Per-source plumes match the sources; moving sources keep off the walls."""
+    n_sources = len(s.positions)
+    for key in ("amplitudes", "decays"):
+        values = getattr(s, key)
+        if values is not None and len(values) != n_sources:
+            _fail(s, f"sources.{key}", f"has {len(values)} values for {n_sources} sources")
+    if s.margin * 2 >= ARENA_SIZE:
+        _fail(s, "sources.margin", "leaves no room for the sources")
+    if s.motion != "static":
+        lo, hi = s.margin, ARENA_SIZE - s.margin
+        for i, (x, y) in enumerate(s.positions):
+            if not (lo <= x <= hi and lo <= y <= hi):
+                _fail(
+                    s,
+                    "sources.positions",
+                    f"source {i} at ({x}, {y}) is closer than sources.margin to a wall",
+                )
+
+
+def check_robots(r: RobotConfig) -> None:
+    """Given positions match the count, fit the arena and do not overlap; else the start box
+    is ordered and holds ``count`` robots ``min_separation`` apart."""
+    if r.positions is not None:
+        _check_positions(r)
+    (x0, y0), (x1, y1) = r.start_box
+    if not (x0 < x1 and y0 < y1):
+        _fail(r, "robots.start_box", "must be [[xmin, ymin], [xmax, ymax]] with min < max")
+    if r.positions is None:
+        _check_start_box_fits(r)
+
+
+def _check_positions(r: RobotConfig) -> None:
+    assert r.positions is not None
+    if len(r.positions) != r.count:
+        _fail(
+            r, "robots.positions", f"has {len(r.positions)} positions for robots.count = {r.count}"
+        )
+    for i, (x, y) in enumerate(r.positions):
+        if not hull_in_arena((x, y)):
+            _fail(
+                r, "robots.positions", f"robot {i} at ({x}, {y}) leaves its hull outside the arena"
+            )
+    for i in range(r.count):
+        for j in range(i):
+            (xi, yi), (xj, yj) = r.positions[i], r.positions[j]
+            if math.hypot(xi - xj, yi - yj) < 2 * ROBOT_RADIUS:
+                _fail(r, "robots.positions", f"robots {j} and {i} overlap")
+
+
+def _check_start_box_fits(r: RobotConfig) -> None:
+    (bx0, by0), (bx1, by1) = hull_region(r.start_box)
+    width, height = bx1 - bx0, by1 - by0
+    if width <= 0 or height <= 0:
+        _fail(r, "robots.start_box", "leaves no room for a hull inside the arena")
+    # Random sequential placement jams near 55 % cover of discs of diameter
+    # min_separation over the box grown by half a disc each side; ask for at most 50 %.
+    d = r.min_separation
+    fits = 0.5 * (width + d) * (height + d) / (math.pi * d * d / 4)
+    if r.count > fits:
+        _fail(
+            r,
+            "robots.min_separation",
+            f"{r.count} robots {r.min_separation} m apart do not fit in robots.start_box",
+        )
+    if r.min_separation < 2 * ROBOT_RADIUS:
+        _fail(r, "robots.min_separation", f"must be at least the hull diameter {2 * ROBOT_RADIUS}")
+
+
+def check_control(c: ControlConfig) -> None:
+    """The control period is a whole number (>= 1) of physics steps."""
+    product = c.rate * c.timestep
+    # Both are positive, but their product can underflow to 0 (rate = timestep = 1e-200); the
+    # ratio is then infinite and certainly not whole.
+    ratio = 1.0 / product if product > 0 else math.inf
+    # The ratio of decimal inputs is whole only up to rounding, hence the relative tolerance.
+    if not math.isfinite(ratio) or ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6 * ratio:
+        _fail(
+            c,
+            "control.timestep",
+            f"the control period 1/{c.rate:g} s is not a whole number of "
+            f"{c.timestep:g} s physics steps",
+        )
+
+
+def check_policy(p: PolicyConfig) -> None:
+    """A Barabasi-Albert graph, if the policy uses one, can be grown with ``ba_edges``."""
+    # networkx grows the Barabasi-Albert graph from a complete graph of 3 nodes.
+    if _uses_ba_graph(p) and p.ba_edges > 3:
+        _fail(p, "policy.ba_edges", "must be at most 3 (the seed graph has 3 nodes)")
+
+
+def check_scenario(s: Scenario) -> None:
+    """Checks across sections: robots for the graph, kd for mink."""
+    if _uses_ba_graph(s.policy) and s.robots.count < 4:
+        _fail(s, "robots.count", "the Barabasi-Albert graph needs at least 4 robots")
+    if s.safety.mode == "mink" and s.control.kd <= 0:
+        # The PD law follows mink's reference velocity through kd; with kd = 0 nothing brakes.
+        _fail(s, "control.kd", "must be positive with safety.mode = 'mink'")
+
+
+def _uses_ba_graph(p: PolicyConfig) -> bool:
+    return policy_class(p.algorithm).uses_graph and p.graph == "ba"

@@ -1,0 +1,227 @@
+"""The scenario's frozen dataclasses: one per TOML table, and :class:`Scenario` holding them.
+
+Each class validates itself in ``__post_init__``: every value on its own
+(:mod:`~masnet_mj.scenario.values`), then the section's cross-key checks, then, in
+:class:`Scenario`, the checks across sections (:mod:`~masnet_mj.scenario.checks`). So
+``RobotConfig(count=-3)`` raises ``ScenarioError("RobotConfig", "robots.count", "must be
+positive, got -3")``, with the same reason a TOML file gets.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from dataclasses import dataclass, field
+from typing import ClassVar, Literal
+
+from masnet_mj.scenario.arena import ARENA_SIZE, Vec2, hull_region
+from masnet_mj.scenario.checks import (
+    check_control,
+    check_policy,
+    check_robots,
+    check_scenario,
+    check_sources,
+)
+from masnet_mj.scenario.values import check_fields, meta
+
+SensorLayout = Literal["grid", "random"]
+SourceMotion = Literal["static", "drift", "evasive"]
+Graph = Literal["ba", "complete"]
+SafetyMode = Literal["none", "mink"]
+
+SENSOR_LAYOUTS: tuple[str, ...] = typing.get_args(SensorLayout)
+SOURCE_MOTIONS: tuple[str, ...] = typing.get_args(SourceMotion)
+GRAPHS: tuple[str, ...] = typing.get_args(Graph)
+SAFETY_MODES: tuple[str, ...] = typing.get_args(SafetyMode)
+
+PAPER_SOURCES = ((0.3, 0.3), (0.3, 0.7), (0.7, 0.3), (0.7, 0.7))
+
+
+@dataclass(frozen=True)
+class FieldConfig:
+    """Gas density phi(q) = sum_j A_j exp(-k_j |q - mu_j|^2) and the sensors' threshold s0."""
+
+    SECTION: ClassVar[str] = "field"
+
+    amplitude: float = field(default=0.6, metadata=meta(positive=True, doc="A [density]"))
+    decay: float = field(default=10.0, metadata=meta(positive=True, doc="k [1/m^2]"))
+    threshold: float = field(default=0.1, metadata=meta(nonneg=True, doc="s0 [density]"))
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.SECTION)
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Static sensor layout and reading noise."""
+
+    SECTION: ClassVar[str] = "sensors"
+
+    layout: SensorLayout = "grid"
+    grid: tuple[int, int] = field(default=(100, 100), metadata=meta(positive=True))
+    count: int = field(default=10000, metadata=meta(positive=True))
+    noise_std: float = field(default=0.0, metadata=meta(nonneg=True))
+    noise_seed: int | None = field(default=None, metadata=meta(nonneg=True))
+    layout_seed: int | None = field(default=None, metadata=meta(nonneg=True))
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.SECTION)
+
+    @property
+    def n_sensors(self) -> int:
+        return self.grid[0] * self.grid[1] if self.layout == "grid" else self.count
+
+
+@dataclass(frozen=True)
+class SourceConfig:
+    """Pollution sources: initial positions, per-source plume, and motion."""
+
+    SECTION: ClassVar[str] = "sources"
+
+    positions: tuple[Vec2, ...] = field(default=PAPER_SOURCES, metadata=meta(in_arena=True))
+    amplitudes: tuple[float, ...] | None = field(default=None, metadata=meta(positive=True))
+    decays: tuple[float, ...] | None = field(default=None, metadata=meta(positive=True))
+    motion: SourceMotion = "static"
+    speed: float = field(default=0.02, metadata=meta(nonneg=True, doc="[m/s]"))
+    drift_time: float = field(default=3.0, metadata=meta(positive=True, doc="[s]"))
+    evade_radius: float = field(default=0.25, metadata=meta(positive=True, doc="[m]"))
+    margin: float = field(default=0.1, metadata=meta(nonneg=True, doc="[m]"))
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.SECTION)
+        check_sources(self)
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Number of robots and where they start."""
+
+    SECTION: ClassVar[str] = "robots"
+
+    count: int = field(default=12, metadata=meta(positive=True))
+    positions: tuple[Vec2, ...] | None = field(default=None, metadata=meta(in_arena=True))
+    start_box: tuple[Vec2, Vec2] = field(
+        default=((0.0, 0.0), (0.2, 0.2)), metadata=meta(in_arena=True)
+    )
+    min_separation: float = field(default=0.045, metadata=meta(positive=True, doc="[m]"))
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.SECTION)
+        check_robots(self)
+
+
+@dataclass(frozen=True)
+class ControlConfig:
+    """PD law (eq. 8) gains, actuator limit and rates."""
+
+    SECTION: ClassVar[str] = "control"
+
+    rate: float = field(default=50.0, metadata=meta(positive=True, doc="[Hz]"))
+    timestep: float = field(default=0.004, metadata=meta(positive=True, doc="[s]"))
+    kp: float = field(default=8.0, metadata=meta(positive=True, doc="[1/s^2]"))
+    kd: float = field(default=5.0, metadata=meta(nonneg=True, doc="[1/s]"))
+    force_limit: float = field(default=0.2, metadata=meta(positive=True, doc="[N]"))
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.SECTION)
+        check_control(self)
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control tick."""
+        return round(1.0 / (self.rate * self.timestep))
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """Target selection: Algorithm 1 (``cvt``), Algorithm 2 (``consensus``), or the exact-boundary
+    CVT baseline of the paper's reference [18] (``cvt-exact``).
+
+    ``algorithm`` is any name in the policy registry
+    (:func:`~masnet_mj.policies.registry.register_policy`), so it is a ``str``, not a ``Literal``.
+    """
+
+    SECTION: ClassVar[str] = "policy"
+
+    algorithm: str = field(default="cvt", metadata=meta(policy=True))
+    encroach_gain: float = field(default=0.8, metadata=meta(positive=True, unit=True))
+    graph: Graph = "ba"
+    ba_edges: int = field(default=2, metadata=meta(positive=True))
+    graph_seed: int | None = field(default=None, metadata=meta(nonneg=True))
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.SECTION)
+        check_policy(self)
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    """Reference shaping between the policy and the PD law."""
+
+    SECTION: ClassVar[str] = "safety"
+
+    mode: SafetyMode = "none"
+    max_speed: float = field(default=0.1, metadata=meta(positive=True, doc="[m/s] per axis"))
+    min_distance: float = field(default=0.005, metadata=meta(nonneg=True, doc="[m]"))
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.SECTION)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A whole scenario, validated. ``path`` is where it was read from (for messages)."""
+
+    name: str = "unnamed"
+    description: str = ""
+    seed: int = field(default=0, metadata=meta(nonneg=True))
+    duration: float = field(default=40.0, metadata=meta(positive=True, doc="[s]"))
+    field: FieldConfig = dataclasses.field(default_factory=FieldConfig)
+    sensors: SensorConfig = dataclasses.field(default_factory=SensorConfig)
+    sources: SourceConfig = dataclasses.field(default_factory=SourceConfig)
+    robots: RobotConfig = dataclasses.field(default_factory=RobotConfig)
+    control: ControlConfig = dataclasses.field(default_factory=ControlConfig)
+    policy: PolicyConfig = dataclasses.field(default_factory=PolicyConfig)
+    safety: SafetyConfig = dataclasses.field(default_factory=SafetyConfig)
+    path: str = dataclasses.field(default="<defaults>", metadata={"internal": True})
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        check_scenario(self)
+
+    @property
+    def arena_size(self) -> float:
+        """Side of the square arena (0, arena_size)^2 [m]."""
+        return ARENA_SIZE
+
+    def resolved_seed(self, explicit: int | None) -> int:
+        """A concern's own seed (``sensors.noise_seed``, ...) if given, else the scenario's."""
+        return self.seed if explicit is None else explicit
+
+    @property
+    def start_region(self) -> tuple[Vec2, Vec2]:
+        """``robots.start_box`` shrunk so that a hull centred in it lies inside the arena [m]."""
+        return hull_region(self.robots.start_box)
+
+    @property
+    def n_ticks(self) -> int:
+        """Control ticks in the run."""
+        return max(1, round(self.duration * self.control.rate))
+
+    def source_amplitudes(self) -> tuple[float, ...]:
+        """Each source's amplitude A_j: ``sources.amplitudes``, else ``field.amplitude``."""
+        n = len(self.sources.positions)
+        return self.sources.amplitudes or (self.field.amplitude,) * n
+
+    def source_decays(self) -> tuple[float, ...]:
+        """Each source's decay k_j [1/m^2]: ``sources.decays``, else ``field.decay``."""
+        n = len(self.sources.positions)
+        return self.sources.decays or (self.field.decay,) * n
+
+
+#: The TOML tables, by name, and the dataclass each is read into.
+SECTIONS: dict[str, type] = {
+    f.name: typing.get_type_hints(Scenario)[f.name]
+    for f in dataclasses.fields(Scenario)
+    if dataclasses.is_dataclass(typing.get_type_hints(Scenario)[f.name])
+}
