@@ -1,0 +1,329 @@
+"""A bad value gets the same reason whichever way it comes in: a TOML file, ``--set``, or the
+dataclasses' constructors from Python. Only the source in front of the key differs."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from masnet_mj.exceptions import ScenarioError
+from masnet_mj.scenario import (
+    SECTIONS,
+    ControlConfig,
+    PolicyConfig,
+    RobotConfig,
+    Scenario,
+    SensorConfig,
+    SourceConfig,
+    load_scenario,
+)
+
+# (settings as dotted keys, key named by the error, class that rejects it from Python, reason)
+BAD = [
+    ({"robots.count": 0}, "robots.count", "RobotConfig", "must be positive, got 0"),
+    ({"robots.count": -3}, "robots.count", "RobotConfig", "must be positive, got -3"),
+    ({"robots.count": "3"}, "robots.count", "RobotConfig", "must be an integer, got a string"),
+    ({"robots.count": True}, "robots.count", "RobotConfig", "must be an integer, got a boolean"),
+    ({"robots.count": 1.5}, "robots.count", "RobotConfig", "must be an integer, got a number"),
+    ({"seed": -1}, "seed", "Scenario", "must be non-negative, got -1"),
+    ({"name": 3}, "name", "Scenario", "must be a string, got an integer"),
+    ({"duration": -1}, "duration", "Scenario", "must be positive, got -1.0"),
+    ({"field.decay": math.nan}, "field.decay", "FieldConfig", "must be finite, got nan"),
+    ({"field.amplitude": math.inf}, "field.amplitude", "FieldConfig", "must be finite, got inf"),
+    ({"control.rate": "fast"}, "control.rate", "ControlConfig", "must be a number, got a string"),
+    (
+        {"sensors.noise_std": -0.1},
+        "sensors.noise_std",
+        "SensorConfig",
+        "must be non-negative, got -0.1",
+    ),
+    (
+        {"policy.encroach_gain": 1.5},
+        "policy.encroach_gain",
+        "PolicyConfig",
+        "must be at most 1, got 1.5",
+    ),
+    ({"sensors.grid": (100, -1)}, "sensors.grid[1]", "SensorConfig", "must be positive, got -1"),
+    (
+        {"sensors.grid": (100,)},
+        "sensors.grid",
+        "SensorConfig",
+        "must be a list of 2 integer, got 1 items",
+    ),
+    (
+        {"sensors.grid": "100"},
+        "sensors.grid",
+        "SensorConfig",
+        "must be a list of 2 integer, got a string",
+    ),
+    ({"sources.positions": ()}, "sources.positions", "SourceConfig", "must not be empty"),
+    (
+        {"sources.positions": ((0.3, "a"),)},
+        "sources.positions[0][1]",
+        "SourceConfig",
+        "must be a number, got a string",
+    ),
+    (
+        {"sensors.layout": "hex"},
+        "sensors.layout",
+        "SensorConfig",
+        "unknown value 'hex'. Available: grid, random",
+    ),
+    ({"sources.motion": 3}, "sources.motion", "SourceConfig", "must be a string, got an integer"),
+    (
+        {"sources.motion": "orbit"},
+        "sources.motion",
+        "SourceConfig",
+        "unknown value 'orbit'. Available: static, drift, evasive",
+    ),
+    (
+        {"policy.graph": "ring"},
+        "policy.graph",
+        "PolicyConfig",
+        "unknown value 'ring'. Available: ba, complete",
+    ),
+    (
+        {"safety.mode": "qp"},
+        "safety.mode",
+        "SafetyConfig",
+        "unknown value 'qp'. Available: none, mink",
+    ),
+    (
+        {"policy.algorithm": "lloyd"},
+        "policy.algorithm",
+        "PolicyConfig",
+        "unknown value 'lloyd'. Available: cvt, consensus, cvt-exact",
+    ),
+    (
+        {"sources.positions": ((0.3, 1.2),)},
+        "sources.positions[0]",
+        "SourceConfig",
+        "(0.3, 1.2) is outside the arena [0, 1]^2",
+    ),
+    (
+        {"sources.amplitudes": (0.6,)},
+        "sources.amplitudes",
+        "SourceConfig",
+        "has 1 values for 4 sources",
+    ),
+    (
+        {"sources.decays": (1, 2, 3, 4, 5)},
+        "sources.decays",
+        "SourceConfig",
+        "has 5 values for 4 sources",
+    ),
+    ({"sources.margin": 0.5}, "sources.margin", "SourceConfig", "leaves no room for the sources"),
+    (
+        {"sources.motion": "drift", "sources.positions": ((0.05, 0.5),)},
+        "sources.positions",
+        "SourceConfig",
+        "source 0 at (0.05, 0.5) is closer than sources.margin to a wall",
+    ),
+    (
+        {"robots.start_box": ((0.2, 0.2), (0.1, 0.3))},
+        "robots.start_box",
+        "RobotConfig",
+        "must be [[xmin, ymin], [xmax, ymax]] with min < max",
+    ),
+    (
+        {"robots.start_box": ((0.99, 0.99), (1.0, 1.0))},
+        "robots.start_box",
+        "RobotConfig",
+        "leaves no room for a hull inside the arena",
+    ),
+    (
+        {"robots.count": 100},
+        "robots.min_separation",
+        "RobotConfig",
+        "100 robots 0.045 m apart do not fit in robots.start_box",
+    ),
+    (
+        {"robots.min_separation": 0.03},
+        "robots.min_separation",
+        "RobotConfig",
+        "must be at least the hull diameter 0.04",
+    ),
+    (
+        {"robots.count": 2, "robots.positions": ((0.5, 0.5), (0.51, 0.5))},
+        "robots.positions",
+        "RobotConfig",
+        "robots 0 and 1 overlap",
+    ),
+    (
+        {"robots.count": 2, "robots.positions": ((0.5, 0.5), (0.5, 0.01))},
+        "robots.positions",
+        "RobotConfig",
+        "robot 1 at (0.5, 0.01) leaves its hull outside the arena",
+    ),
+    (
+        {"robots.count": 3, "robots.positions": ((0.5, 0.5),)},
+        "robots.positions",
+        "RobotConfig",
+        "has 1 positions for robots.count = 3",
+    ),
+    (
+        {"control.rate": 30.0},
+        "control.timestep",
+        "ControlConfig",
+        "the control period 1/30 s is not a whole number of 0.004 s physics steps",
+    ),
+    (
+        {"control.timestep": 0.003},
+        "control.timestep",
+        "ControlConfig",
+        "the control period 1/50 s is not a whole number of 0.003 s physics steps",
+    ),
+    (
+        {"policy.algorithm": "consensus", "policy.ba_edges": 4},
+        "policy.ba_edges",
+        "PolicyConfig",
+        "must be at most 3 (the seed graph has 3 nodes)",
+    ),
+    (
+        {"policy.algorithm": "consensus", "robots.count": 3},
+        "robots.count",
+        "Scenario",
+        "the Barabasi-Albert graph needs at least 4 robots",
+    ),
+    (
+        {"safety.mode": "mink", "control.kd": 0.0},
+        "control.kd",
+        "Scenario",
+        "must be positive with safety.mode = 'mink'",
+    ),
+]
+IDS = [f"{key}:{reason[:30]}" for _, key, _, reason in BAD]
+
+
+def _toml(value):
+    """``value`` written as a TOML value."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, tuple):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)  # TOML spells them nan and inf, as Python prints them.
+    return repr(value)
+
+
+def _toml_document(settings):
+    top = [f"{key} = {_toml(v)}" for key, v in settings.items() if "." not in key]
+    sections = {}
+    for key, value in settings.items():
+        if "." in key:
+            section, name = key.split(".")
+            sections.setdefault(section, []).append(f"{name} = {_toml(value)}")
+    tables = [f"[{section}]\n" + "\n".join(lines) for section, lines in sections.items()]
+    return "\n".join(top) + "\n" + "\n".join(tables) + "\n"
+
+
+def _build_in_python(settings):
+    top, sections = {}, {}
+    for key, value in settings.items():
+        if "." in key:
+            section, name = key.split(".")
+            sections.setdefault(section, {})[name] = value
+        else:
+            top[key] = value
+    built = {section: SECTIONS[section](**kwargs) for section, kwargs in sections.items()}
+    return Scenario(**top, **built)
+
+
+@pytest.mark.parametrize(("settings", "key", "cls", "reason"), BAD, ids=IDS)
+def test_toml_file_names_the_file(tmp_path, settings, key, cls, reason):
+    path = tmp_path / "bad.toml"
+    path.write_text(_toml_document(settings))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert str(info.value) == f"{path}: {key}: {reason}"
+
+
+@pytest.mark.parametrize(("settings", "key", "cls", "reason"), BAD, ids=IDS)
+def test_set_names_set_for_the_keys_it_sets(tmp_path, settings, key, cls, reason):
+    path = tmp_path / "empty.toml"
+    path.write_text("")
+    overrides = [f"{k}={_toml(v)}" for k, v in settings.items()]
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path, overrides)
+    # A cross-key error names the key to change; its source is where that key's value came
+    # from, here the file's default when the override set another key (control.rate=30 names
+    # control.timestep).
+    source = "--set" if key.partition("[")[0] in settings else str(path)
+    assert str(info.value) == f"{source}: {key}: {reason}"
+
+
+@pytest.mark.parametrize(("settings", "key", "cls", "reason"), BAD, ids=IDS)
+def test_python_constructor_names_its_class(settings, key, cls, reason):
+    with pytest.raises(ScenarioError) as info:
+        _build_in_python(settings)
+    assert (info.value.source, info.value.key, info.value.reason) == (cls, key, reason)
+    assert str(info.value) == f"{cls}: {key}: {reason}"
+
+
+def test_table_covers_every_section_class():
+    rejecting = {cls for _, _, cls, _ in BAD}
+    assert rejecting == {cls.__name__ for cls in SECTIONS.values()} | {"Scenario"}
+
+
+def test_error_names_where_the_offending_key_came_from(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text("[robots]\ncount = 2\n")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path, ["robots.positions=[[0.5, 0.5], [0.51, 0.5]]"])
+    assert str(info.value) == "--set: robots.positions: robots 0 and 1 overlap"
+
+    path.write_text("[robots]\npositions = [[0.5, 0.5]]\n")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path, ["robots.count=3"])
+    assert str(info.value) == f"{path}: robots.positions: has 1 positions for robots.count = 3"
+
+
+def test_scenario_rejects_a_section_of_the_wrong_class():
+    with pytest.raises(ScenarioError) as info:
+        Scenario(robots=ControlConfig())  # type: ignore[arg-type]
+    assert str(info.value) == "Scenario: robots: must be a RobotConfig, got ControlConfig"
+
+
+def test_python_values_take_the_form_toml_gives(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text("duration = 2\n[control]\nrate = 50\n[sensors]\ngrid = [20, 30]\n")
+    from_toml = load_scenario(path)
+    from_python = Scenario(
+        duration=2,
+        control=ControlConfig(rate=50),
+        sensors=SensorConfig(grid=[20, 30]),  # type: ignore[arg-type]
+        path=str(path),
+    )
+    assert from_python == from_toml
+    assert type(from_python.duration) is float and type(from_python.control.rate) is float
+    assert from_python.sensors.grid == (20, 30)
+    hash(from_python)  # lists became tuples: the frozen scenario stays hashable
+
+
+def test_numpy_scalars_are_plain_numbers():
+    robots = RobotConfig(count=np.int64(5), min_separation=np.float32(0.05))  # type: ignore[arg-type]
+    assert (type(robots.count), type(robots.min_separation)) == (int, float)
+    assert robots.count == 5
+
+
+def test_graph_limits_apply_only_to_graph_policies():
+    assert PolicyConfig(algorithm="cvt", ba_edges=4).ba_edges == 4
+    assert Scenario(robots=RobotConfig(count=3)).robots.count == 3
+    assert PolicyConfig(algorithm="consensus", graph="complete", ba_edges=4).graph == "complete"
+
+
+def test_sections_know_their_table_name():
+    for name, cls in SECTIONS.items():
+        assert cls.SECTION == name  # type: ignore[attr-defined]
+
+
+def test_defaults_are_valid_and_frozen():
+    scenario = Scenario()
+    assert dataclasses.replace(scenario, seed=3).seed == 3
+    with pytest.raises(ScenarioError, match=r"^Scenario: seed: must be non-negative, got -3$"):
+        dataclasses.replace(scenario, seed=-3)
+    with pytest.raises(ScenarioError, match=r"^SourceConfig: sources.margin: "):
+        SourceConfig(margin=0.6)
