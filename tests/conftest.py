@@ -25,3 +25,14 @@ def paper_runs():
         sim = Simulation(load_scenario(SCENARIOS / f"{name}.toml", seed=0))
         runs[name] = (sim, sim.run())
     return runs
+
+
+@pytest.fixture(autouse=True)
+def _restore_policy_registry():
+    """Policies that a test registers (the README example, test policies) end with the test."""
+    from masnet_mj.policies import registry
+
+    saved = dict(registry._POLICIES)
+    yield
+    registry._POLICIES.clear()
+    registry._POLICIES.update(saved)
