@@ -10,24 +10,12 @@ force range); :meth:`World.build` replaces them only when asked.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from masnet_mj.exceptions import MasnetError
+from masnet_mj.model_files import models_dir
 from masnet_mj.naming import robot_name, robot_prefix, source_name, source_prefix
-
-
-def models_dir() -> Path:
-    """Folder of the MJCF files: shipped inside the wheel, or the checkout's ``models/``."""
-    packaged = Path(__file__).parent / "_models"
-    if packaged.is_dir():
-        return packaged
-    checkout = Path(__file__).resolve().parent.parent / "models"
-    if checkout.is_dir():
-        return checkout
-    raise MasnetError("MJCF models not found (neither masnet_mj/_models nor models/)")
 
 
 def build_spec(

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from masnet_mj.model_files import physics
+
 #: Side of the square arena V = (0, ARENA_SIZE)^2 [m]. The paper's region is the unit square.
 ARENA_SIZE = 1.0
-#: Hull radius of a robot [m]; must match ``models/robot.xml`` (checked by the model tests).
-ROBOT_RADIUS = 0.02
+#: Hull radius of a robot [m], read from ``models/robot.xml``.
+ROBOT_RADIUS = physics().hull_radius
 
 #: A point of the plane (x, y) [m].
 Vec2 = tuple[float, float]

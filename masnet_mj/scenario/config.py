@@ -14,6 +14,7 @@ import typing
 from dataclasses import dataclass, field
 from typing import ClassVar, Literal
 
+from masnet_mj.model_files import physics
 from masnet_mj.scenario.arena import ARENA_SIZE, Vec2, hull_region
 from masnet_mj.scenario.checks import (
     check_control,
@@ -112,15 +113,17 @@ class RobotConfig:
 
 @dataclass(frozen=True)
 class ControlConfig:
-    """PD law (eq. 8) gains, actuator limit and rates."""
+    """PD law (eq. 8) gains, actuator limit and rates; physics defaults from the model files."""
 
     SECTION: ClassVar[str] = "control"
 
     rate: float = field(default=50.0, metadata=meta(positive=True, doc="[Hz]"))
-    timestep: float = field(default=0.004, metadata=meta(positive=True, doc="[s]"))
+    timestep: float = field(default=physics().timestep, metadata=meta(positive=True, doc="[s]"))
     kp: float = field(default=8.0, metadata=meta(positive=True, doc="[1/s^2]"))
     kd: float = field(default=5.0, metadata=meta(nonneg=True, doc="[1/s]"))
-    force_limit: float = field(default=0.2, metadata=meta(positive=True, doc="[N]"))
+    force_limit: float = field(
+        default=physics().force_limit, metadata=meta(positive=True, doc="[N]")
+    )
 
     def __post_init__(self) -> None:
         check_fields(self, self.SECTION)
