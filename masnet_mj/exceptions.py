@@ -14,12 +14,16 @@ class ScenarioError(MasnetError):
         source: The file the value came from, or ``"--set"``.
         key: Dotted path of the offending key (``"sensors.grid"``); empty for file-level errors.
         reason: Why the value is rejected, in a few words.
+        related: The other keys a cross-key check read; the loader names one of them when
+            only it came from ``--set``.
     """
 
-    def __init__(self, source: str, key: str, reason: str) -> None:
+    def __init__(self, source: str, key: str, reason: str, related: tuple[str, ...] = ()) -> None:
         self.source = source
         self.key = key
         self.reason = reason
+        #: Other keys whose values the check combined with ``key``'s (a cross-key check).
+        self.related = related
         where = f"{source}: {key}" if key else source
         super().__init__(f"{where}: {reason}")
 

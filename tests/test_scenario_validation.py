@@ -248,11 +248,12 @@ def test_set_names_set_for_the_keys_it_sets(tmp_path, settings, key, cls, reason
     overrides = [f"{k}={_toml(v)}" for k, v in settings.items()]
     with pytest.raises(ScenarioError) as info:
         load_scenario(path, overrides)
-    # A cross-key error names the key to change; its source is where that key's value came
-    # from, here the file's default when the override set another key (control.rate=30 names
-    # control.timestep).
-    source = "--set" if key.partition("[")[0] in settings else str(path)
-    assert str(info.value) == f"{source}: {key}: {reason}"
+    # Every value came from --set, so the error names --set and a key it set: the key to
+    # change, or, for a cross-key check whose key kept the file's default, the key that was set
+    # (--set control.rate=30 names control.rate, not control.timestep).
+    named = key if key.partition("[")[0] in settings else info.value.key
+    assert named.partition("[")[0] in settings
+    assert str(info.value) == f"--set: {named}: {reason}"
 
 
 @pytest.mark.parametrize(("settings", "key", "cls", "reason"), BAD, ids=IDS)
@@ -278,7 +279,8 @@ def test_error_names_where_the_offending_key_came_from(tmp_path):
     path.write_text("[robots]\npositions = [[0.5, 0.5]]\n")
     with pytest.raises(ScenarioError) as info:
         load_scenario(path, ["robots.count=3"])
-    assert str(info.value) == f"{path}: robots.positions: has 1 positions for robots.count = 3"
+    # the file's positions are fine alone: the --set count caused the error, and is named
+    assert str(info.value) == "--set: robots.count: has 1 positions for robots.count = 3"
 
 
 def test_scenario_rejects_a_section_of_the_wrong_class():

@@ -26,8 +26,8 @@ if TYPE_CHECKING:
     )
 
 
-def _fail(source: object, key: str, reason: str) -> NoReturn:
-    raise ScenarioError(type(source).__name__, key, reason)
+def _fail(source: object, key: str, reason: str, related: tuple[str, ...] = ()) -> NoReturn:
+    raise ScenarioError(type(source).__name__, key, reason, related)
 
 
 def check_sources(s: SourceConfig) -> None:
@@ -36,7 +36,12 @@ def check_sources(s: SourceConfig) -> None:
     for key in ("amplitudes", "decays"):
         values = getattr(s, key)
         if values is not None and len(values) != n_sources:
-            _fail(s, f"sources.{key}", f"has {len(values)} values for {n_sources} sources")
+            _fail(
+                s,
+                f"sources.{key}",
+                f"has {len(values)} values for {n_sources} sources",
+                ("sources.positions",),
+            )
     if s.margin * 2 >= ARENA_SIZE:
         _fail(s, "sources.margin", "leaves no room for the sources")
     if s.motion != "static":
@@ -47,6 +52,7 @@ def check_sources(s: SourceConfig) -> None:
                     s,
                     "sources.positions",
                     f"source {i} at ({x}, {y}) is closer than sources.margin to a wall",
+                    ("sources.margin", "sources.motion"),
                 )
 
 
@@ -66,7 +72,10 @@ def _check_positions(r: RobotConfig) -> None:
     assert r.positions is not None
     if len(r.positions) != r.count:
         _fail(
-            r, "robots.positions", f"has {len(r.positions)} positions for robots.count = {r.count}"
+            r,
+            "robots.positions",
+            f"has {len(r.positions)} positions for robots.count = {r.count}",
+            ("robots.count",),
         )
     for i, (x, y) in enumerate(r.positions):
         if not hull_in_arena((x, y)):
@@ -94,6 +103,7 @@ def _check_start_box_fits(r: RobotConfig) -> None:
             r,
             "robots.min_separation",
             f"{r.count} robots {r.min_separation} m apart do not fit in robots.start_box",
+            ("robots.count", "robots.start_box"),
         )
     if r.min_separation < 2 * ROBOT_RADIUS:
         _fail(r, "robots.min_separation", f"must be at least the hull diameter {2 * ROBOT_RADIUS}")
@@ -112,6 +122,7 @@ def check_control(c: ControlConfig) -> None:
             "control.timestep",
             f"the control period 1/{c.rate:g} s is not a whole number of "
             f"{c.timestep:g} s physics steps",
+            ("control.rate",),
         )
 
 
@@ -119,16 +130,26 @@ def check_policy(p: PolicyConfig) -> None:
     """A Barabasi-Albert graph, if the policy uses one, can be grown with ``ba_edges``."""
     # networkx grows the Barabasi-Albert graph from a complete graph of 3 nodes.
     if _uses_ba_graph(p) and p.ba_edges > 3:
-        _fail(p, "policy.ba_edges", "must be at most 3 (the seed graph has 3 nodes)")
+        _fail(
+            p,
+            "policy.ba_edges",
+            "must be at most 3 (the seed graph has 3 nodes)",
+            ("policy.algorithm", "policy.graph"),
+        )
 
 
 def check_scenario(s: Scenario) -> None:
     """Checks across sections: robots for the graph, kd for mink."""
     if _uses_ba_graph(s.policy) and s.robots.count < 4:
-        _fail(s, "robots.count", "the Barabasi-Albert graph needs at least 4 robots")
+        _fail(
+            s,
+            "robots.count",
+            "the Barabasi-Albert graph needs at least 4 robots",
+            ("policy.algorithm", "policy.graph"),
+        )
     if s.safety.mode == "mink" and s.control.kd <= 0:
         # The PD law follows mink's reference velocity through kd; with kd = 0 nothing brakes.
-        _fail(s, "control.kd", "must be positive with safety.mode = 'mink'")
+        _fail(s, "control.kd", "must be positive with safety.mode = 'mink'", ("safety.mode",))
 
 
 def _uses_ba_graph(p: PolicyConfig) -> bool:

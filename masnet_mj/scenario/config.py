@@ -23,6 +23,7 @@ from masnet_mj.scenario.checks import (
     check_scenario,
     check_sources,
 )
+from masnet_mj.scenario.limits import check_limits
 from masnet_mj.scenario.values import check_fields, meta
 
 SensorLayout = Literal["grid", "random"]
@@ -175,7 +176,7 @@ class SafetyConfig:
 class Scenario:
     """A whole scenario, validated. ``path`` is where it was read from (for messages)."""
 
-    name: str = "unnamed"
+    name: str = field(default="unnamed", metadata=meta(plain_name=True))
     description: str = ""
     seed: int = field(default=0, metadata=meta(nonneg=True))
     duration: float = field(default=40.0, metadata=meta(positive=True, doc="[s]"))
@@ -191,6 +192,7 @@ class Scenario:
     def __post_init__(self) -> None:
         check_fields(self)
         check_scenario(self)
+        check_limits(self)
 
     @property
     def arena_size(self) -> float:

@@ -19,6 +19,8 @@ from masnet_mj.exceptions import ScenarioError
 from masnet_mj.scenario.config import SECTIONS, Scenario
 from masnet_mj.scenario.values import public_fields
 
+#: Largest scenario file read [bytes].
+MAX_FILE_BYTES = 2**20
 #: Where each dotted key's value came from: ``"--set"`` or the file.
 Origin = typing.Callable[[str], str]
 
@@ -43,12 +45,7 @@ def load_scenario(
         ScenarioError: One line naming the file or ``--set``, the key and the reason.
     """
     source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(source, "", "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(source, "", f"cannot be read ({exc.__class__.__name__})") from None
+    text = read_scenario_text(path)
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -58,6 +55,8 @@ def load_scenario(
         key, value = parse_override(item)
         _set_dotted(raw, key, value)
         overridden.add(key)
+        if key in SECTIONS and isinstance(value, dict):
+            overridden.update(f"{key}.{name}" for name in value)
     if seed is not None:
         raw["seed"] = seed
         overridden.add("seed")
@@ -65,6 +64,29 @@ def load_scenario(
         raw["duration"] = duration
         overridden.add("duration")
     return scenario_from_dict(raw, source=source, overridden=overridden)
+
+
+def read_scenario_text(path: str | Path) -> str:
+    """The scenario file's text, at most :data:`MAX_FILE_BYTES` of UTF-8.
+
+    Raises:
+        ScenarioError: Missing, unreadable, too large (``/dev/zero`` is read no further than
+            the bound) or not UTF-8.
+    """
+    source = str(path)
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_FILE_BYTES + 1)
+    except FileNotFoundError:
+        raise ScenarioError(source, "", "file not found") from None
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the path
+        raise ScenarioError(source, "", f"cannot be read ({exc.__class__.__name__})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ScenarioError(source, "", f"is larger than {MAX_FILE_BYTES // 2**20} MiB")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ScenarioError(source, "", "cannot be read (UnicodeDecodeError)") from None
 
 
 def parse_override(item: str) -> tuple[str, Any]:
@@ -83,6 +105,12 @@ def parse_override(item: str) -> tuple[str, Any]:
 
 def _set_dotted(raw: dict[str, Any], key: str, value: Any) -> None:
     parts = key.split(".")
+    if len(parts) == 1 and parts[0] in SECTIONS and isinstance(value, dict):
+        # A whole table merges into the file's: --set 'policy={encroach_gain=0.5}' changes
+        # one key and keeps the file's algorithm.
+        for name, item in value.items():
+            _set_dotted(raw, f"{parts[0]}.{name}", item)
+        return
     if len(parts) == 1:
         _check_known("--set", "", parts[0], Scenario)
         raw[parts[0]] = value
@@ -145,4 +173,9 @@ def _construct(cls: type, kwargs: dict[str, Any], origin: Origin) -> Any:
     try:
         return cls(**kwargs)
     except ScenarioError as exc:
-        raise ScenarioError(origin(exc.key), exc.key, exc.reason) from None
+        # A cross-key check names the key to change; when only another key it read came from
+        # --set, that one caused the error and is the one named.
+        key = exc.key
+        if origin(key) != "--set":
+            key = next((k for k in exc.related if origin(k) == "--set"), key)
+        raise ScenarioError(origin(key), key, exc.reason) from None

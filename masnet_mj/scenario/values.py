@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+import re
 import types
 import typing
 from typing import Any, Literal, NoReturn, Union
@@ -25,6 +26,11 @@ from typing import Any, Literal, NoReturn, Union
 from masnet_mj.exceptions import PolicyError, ScenarioError
 from masnet_mj.policies.registry import policy_class
 from masnet_mj.scenario.arena import ARENA_SIZE, in_arena
+
+#: Longest scenario name: it names a folder, and file systems allow 255 bytes.
+MAX_NAME_LENGTH = 100
+#: A name that is safe as one path component: no separator, no leading dot ("..", ".hidden").
+PLAIN_NAME = re.compile(rf"[A-Za-z0-9_-][A-Za-z0-9._-]{{0,{MAX_NAME_LENGTH - 1}}}")
 
 
 def meta(
@@ -34,6 +40,7 @@ def meta(
     unit: bool = False,
     in_arena: bool = False,
     policy: bool = False,
+    plain_name: bool = False,
     doc: str = "",
 ) -> dict[str, Any]:
     """Field metadata read by :func:`check_fields`.
@@ -44,6 +51,7 @@ def meta(
         unit: Numbers must be <= 1.
         in_arena: Each point (x, y) must lie in the arena [0, ARENA_SIZE]^2.
         policy: The string must name a registered policy.
+        plain_name: The string must be a plain file name (it names the output folder).
         doc: Meaning and unit, for readers of the schema.
     """
     return {
@@ -52,6 +60,7 @@ def meta(
         "unit": unit,
         "in_arena": in_arena,
         "policy": policy,
+        "plain_name": plain_name,
         "doc": doc,
     }
 
@@ -144,7 +153,10 @@ def _coerce_choice(value: Any, choices: tuple[str, ...], source: str, key: str) 
 def _coerce_float(value: Any, meta: Any, source: str, key: str) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         _fail(source, key, f"must be a number, got {describe(value)}")
-    number = float(value)
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the largest float
+        _fail(source, key, f"must be finite, got an integer of {len(str(value))} digits")
     if not math.isfinite(number):
         _fail(source, key, f"must be finite, got {number}")
     _check_sign(number, meta, source, key)
@@ -163,12 +175,24 @@ def _coerce_int(value: Any, meta: Any, source: str, key: str) -> int:
 def _coerce_str(value: Any, meta: Any, source: str, key: str) -> str:
     if not isinstance(value, str):
         _fail(source, key, f"must be a string, got {describe(value)}")
+    if meta.get("plain_name") and not PLAIN_NAME.fullmatch(value):
+        _fail(
+            source,
+            key,
+            f"must be a plain name (letters, digits, '-', '_', '.', not starting with a dot, "
+            f"at most {MAX_NAME_LENGTH} characters), got {_shown(value)}",
+        )
     if meta.get("policy"):
         try:
             policy_class(value)
         except PolicyError as exc:
             _fail(source, key, str(exc))
     return value
+
+
+def _shown(text: str, limit: int = 40) -> str:
+    """``repr(text)``, cut short: a hostile value must not make a long message."""
+    return repr(text) if len(text) <= limit else f"{text[:limit]!r}... ({len(text)} characters)"
 
 
 def _check_sign(value: float, meta: Any, source: str, key: str) -> None:
