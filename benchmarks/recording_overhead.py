@@ -28,7 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from masnet_mj import record
+from masnet_mj import recording
 from masnet_mj.scenario import Scenario, load_scenario
 from masnet_mj.simulation import Simulation
 from masnet_mj.tick import TickState
@@ -46,8 +46,10 @@ def timed_run(scenario: Scenario, rrd: Path | None, hz: float) -> tuple[float, f
         wall, cpu = time.perf_counter(), time.process_time()
         sim.run()
         return time.perf_counter() - wall, time.process_time() - cpu
-    stream = record.open_stream(rrd=rrd, name=scenario.name, layout=record.blueprint())
-    recorder = record.Recorder(sim.info, stream, hz=hz)
+    stream = recording.open_stream(
+        rrd=rrd, name=scenario.name, layout=recording.blueprint(arena_size=sim.info.arena_size)
+    )
+    recorder = recording.Recorder(sim.info, stream, hz=hz)
     wall, cpu = time.perf_counter(), time.process_time()
     sim.run(observers=[recorder])
     failure = recorder.close()
@@ -56,7 +58,7 @@ def timed_run(scenario: Scenario, rrd: Path | None, hz: float) -> tuple[float, f
     return time.perf_counter() - wall, time.process_time() - cpu
 
 
-class _CountingRecorder(record.Recorder):
+class _CountingRecorder(recording.Recorder):
     """A recorder that counts the frames it logs."""
 
     logged = 0
@@ -74,7 +76,9 @@ def recorder_cost(scenario: Scenario, rrd: Path, hz: float, repeats: int) -> tup
     sim.run(observers=[states.append])
     costs, frames = [], 0
     for _ in range(repeats):
-        stream = record.open_stream(rrd=rrd, name=scenario.name, layout=record.blueprint())
+        stream = recording.open_stream(
+            rrd=rrd, name=scenario.name, layout=recording.blueprint(arena_size=sim.info.arena_size)
+        )
         recorder = _CountingRecorder(sim.info, stream, hz=hz)
         cpu = time.process_time()
         for state in states:
@@ -92,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--duration", type=float, help="simulated seconds (default: scenario's)")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--hz", type=float, default=record.DEFAULT_HZ, help="logging rate")
+    parser.add_argument("--hz", type=float, default=recording.DEFAULT_HZ, help="logging rate")
     args = parser.parse_args(argv)
 
     scenario = load_scenario(args.scenario, duration=args.duration)

@@ -175,7 +175,7 @@ def _prepare_headless_gl() -> None:
 
 def _run_recorded(sim: Any, args: argparse.Namespace) -> tuple[Any, str | None]:
     """Run with a recorder; returns the result and why the recording failed (or None)."""
-    from masnet_mj import record
+    from masnet_mj import recording
 
     camera = None
     if args.render:
@@ -185,17 +185,17 @@ def _run_recorded(sim: Any, args: argparse.Namespace) -> tuple[Any, str | None]:
             camera = TopDownCamera(sim.world)
         except RenderUnavailable as exc:
             print(f"masnet-mj: --render: {exc}; recording without frames", file=sys.stderr)
-    stream = record.open_stream(
+    stream = recording.open_stream(
         rrd=args.rrd,
         spawn=args.spawn,
         name=sim.scenario.name,
-        layout=record.blueprint(camera=camera is not None),
+        layout=recording.blueprint(camera=camera is not None, arena_size=sim.info.arena_size),
     )
-    recorder = record.Recorder(
+    recorder = recording.Recorder(
         sim.info,
         stream,
-        hz=args.rrd_hz if args.rrd_hz is not None else record.DEFAULT_HZ,
-        scenario_text=record.scenario_document(sim.scenario.path, _given_overrides(args)),
+        hz=args.rrd_hz if args.rrd_hz is not None else recording.DEFAULT_HZ,
+        scenario_text=recording.scenario_document(sim.scenario.path, _given_overrides(args)),
         frames=camera.render if camera is not None else None,
     )
     try:
