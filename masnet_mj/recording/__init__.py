@@ -12,37 +12,8 @@ The only package that talks to Rerun. :class:`Recorder` is the observer that log
     stream     the recording stream and the scenario document
     labels     robot and source labels
 
-Timelines: ``sim_time`` (a duration, tick / control rate) and ``tick`` (the control tick).
-
-Entity paths (arena entities in arena coordinates [m]; a static transform at ``arena`` turns
-the viewer's y-down 2D space so that y points up, as in the paper's figures). Styling that never
-changes (radii, fixed colours, draw order) is logged once, static; frames carry only what moves:
-
-    arena                   static  the y-up transform
-    arena/boundary          static  LineStrips2D: the square (0, arena_size)^2
-    arena/field                     Image: heat map of phi, re-logged when a source has moved;
-                                    grey where phi < s0 (a sensor there reads 0)
-    arena/sensors           static  Points2D positions; class_ids = the robot each sensor
-                                    reports to (the discrete Voronoi cells), re-logged when
-                                    a sensor changes robot
-    arena/sources                   Points2D, labelled source_00, ...
-    arena/robots                    Points2D with the hull radius, labelled robot_00, ...,
-                                    coloured by mode (CVT blue, encroach orange); the
-                                    colours re-logged only when a mode changes
-    arena/trails                    LineStrips2D: each robot's path so far, a vertex every
-                                    TRAIL_STEP travelled, re-logged when a trail grows
-    arena/centroids                 Points2D: p_i*
-    arena/targets                   Points2D: the policy's targets
-    arena/target_segments           LineStrips2D: robot -> target
-    arena/cells                     LineStrips2D: exact Voronoi cells clipped to the arena
-    arena/links/eternal             LineStrips2D: eternal links (thick, solid)
-    arena/links/temporary           LineStrips2D: Voronoi-neighbour links (thin)
-    network/eternal         static  GraphNodes + GraphEdges: the eternal links' graph
-    scenario                static  TextDocument: the scenario file (and any overrides)
-    metrics/h1, metrics/h2, metrics/mean_centroid_distance, metrics/encroaching
-                                    Scalars, sent in columns
-    metrics/workloads               Scalars, one series per robot, sent in columns
-    camera/top_down                 EncodedImage (JPEG) when frames are given (``--render``)
+The timelines and entity paths, what each entity holds and when it is logged:
+``docs/recording.md``.
 """
 
 from masnet_mj.recording.blueprint import blueprint
