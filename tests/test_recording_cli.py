@@ -79,7 +79,7 @@ def test_view_opens_recording_in_rerun_viewer(tmp_path: Path, monkeypatch) -> No
         launched.append(argv)
         return 0
 
-    monkeypatch.setattr(cli.subprocess, "call", call)
+    monkeypatch.setattr(cli.view.subprocess, "call", call)
     assert cli.main(["view", str(rrd)]) == 0
     assert launched == [[sys.executable, "-m", "rerun_cli", str(rrd)]]
 

@@ -1,0 +1,49 @@
+"""The ``masnet-mj`` command line: one module per command.
+
+Exit status: 0 on success, 2 on bad input (one line on stderr naming the file or ``--set``,
+the key and the reason), 130 when interrupted with Ctrl-C (the files of what ran are still
+written, marked as interrupted; so is a ``--rrd`` recording, which stays loadable).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from masnet_mj.cli import compare, run, view
+from masnet_mj.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED
+from masnet_mj.exceptions import MasnetError
+
+#: The subcommands, each a module with ``add_parser(subparsers)`` and ``main(args) -> int``.
+COMMANDS = {"run": run, "compare": compare, "view": view}
+
+
+def parser() -> argparse.ArgumentParser:
+    """The whole command line."""
+    top = argparse.ArgumentParser(
+        prog="masnet-mj",
+        description="Multi-actuator-sensor network (CVT + workload consensus) in MuJoCo.",
+    )
+    sub = top.add_subparsers(dest="command", required=True)
+    for command in COMMANDS.values():
+        command.add_parser(sub)
+    return top
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    args = parser().parse_args(argv)
+    try:
+        return COMMANDS[args.command].main(args)
+    except MasnetError as exc:
+        print(f"masnet-mj: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        # Outside the loop (building the world, writing files): the loop itself stops cleanly
+        # and returns a result marked as interrupted.
+        print("masnet-mj: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+__all__ = ["COMMANDS", "main", "parser"]

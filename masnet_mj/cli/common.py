@@ -1,0 +1,46 @@
+"""What the commands share: the scenario options, loading, exit statuses."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from masnet_mj.scenario import Scenario, load_scenario
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+
+def add_scenario_options(p: argparse.ArgumentParser) -> None:
+    """``--seed``, ``--duration`` and ``--set``."""
+    p.add_argument("--seed", type=int, help="replace the scenario's seed")
+    p.add_argument("--duration", type=float, help="replace the scenario's duration [s]")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a scenario key (TOML value), e.g. --set policy.algorithm=consensus",
+    )
+
+
+def load(path: Path, args: argparse.Namespace, seed: int | None = None) -> Scenario:
+    """The scenario at ``path`` with the command line's overrides."""
+    return load_scenario(
+        path,
+        args.overrides,
+        seed=args.seed if seed is None else seed,
+        duration=args.duration,
+    )
+
+
+def given_overrides(args: argparse.Namespace) -> list[str]:
+    """The overrides as they were typed, for the record."""
+    given = [f"--set {item}" for item in args.overrides]
+    if args.seed is not None:
+        given.append(f"--seed {args.seed}")
+    if args.duration is not None:
+        given.append(f"--duration {args.duration}")
+    return given
