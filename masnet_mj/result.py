@@ -24,9 +24,12 @@ class RunResult:
         positions_final: Shape (n, 2) [m].
         sources_final: Shape (s, 2) [m].
         wall_time_s: Wall-clock time of the loop [s].
-        interrupted: True if the run was stopped early (Ctrl-C).
+        interrupted: True if a stop signal ended the run early.
         n_sensors: Sensor count.
-        warnings: MuJoCo warnings raised during the run.
+        warnings: MuJoCo warnings raised during the run, as ``"NAME: count"``.
+        status: ``"complete"``, ``"interrupted"`` or ``"diverged"``.
+        stop_reason: Why a diverged run stopped, in one line; else None.
+        stop_signal: The signal that interrupted the run, or None.
         extra: Further summary figures, merged into ``summary.json``.
         series: Further per-row series, written as extra ``metrics.csv`` columns.
     """
@@ -43,6 +46,9 @@ class RunResult:
     interrupted: bool
     n_sensors: int
     warnings: list[str] = field(default_factory=list)
+    status: str = "complete"
+    stop_reason: str | None = None
+    stop_signal: int | None = None
     extra: dict[str, Any] = field(default_factory=dict)
     series: dict[str, np.ndarray] = field(default_factory=dict)
 
@@ -62,6 +68,8 @@ class RunResult:
             "sim_time_s": float(self.times[-1]),
             "wall_time_s": self.wall_time_s,
             "interrupted": self.interrupted,
+            "status": self.status,
+            "stop_reason": self.stop_reason,
             "h1_final": float(self.h1[-1]),
             "h2_final": float(self.h2[-1]),
             "h1_tail_mean": float(np.mean(self.h1[-tail:])),

@@ -12,15 +12,16 @@ recorder) receive :class:`~masnet_mj.tick.RunInfo` once (``Simulation.info``) an
 from __future__ import annotations
 
 import signal
-import threading
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from masnet_mj import control, metrics, placement, streams
 from masnet_mj.field import sensor_readings
+from masnet_mj.health import divergence
 from masnet_mj.naming import robot_prefix
 from masnet_mj.partition import PartitionTracker
 from masnet_mj.policies import Observation, make_policy
@@ -29,7 +30,9 @@ from masnet_mj.safety import MinkSafety, PassThrough, ReferenceFilter
 from masnet_mj.scenario import Scenario
 from masnet_mj.series import SeriesAccumulator
 from masnet_mj.sources import SourceMotion, make_source_motion
+from masnet_mj.stopping import StopRequest
 from masnet_mj.tick import FieldSnapshot, RunInfo, TickState
+from masnet_mj.world import MESSAGES as _MESSAGES
 from masnet_mj.world import World
 
 Observer = Callable[[TickState], None]
@@ -99,42 +102,47 @@ class Simulation:
         """The policy's eternal links. Shape (e, 2) int."""
         return self.policy.eternal_links
 
-    def run(self, observers: Sequence[Observer] = (), progress: bool = False) -> RunResult:
-        """Run the scenario from its start state to its end, or until Ctrl-C.
+    def run(
+        self,
+        observers: Sequence[Observer] = (),
+        progress: bool = False,
+        spill: Path | None = None,
+    ) -> RunResult:
+        """Run the scenario from its start state to its end, a stop signal, or divergence.
 
         Args:
             observers: Called with every tick's state, in order.
             progress: Show a progress bar on stderr (only when it is a terminal).
+            spill: Keep the per-tick series in this file rather than in memory (a long run
+                then holds a bounded amount of memory); it stays until the caller removes it.
 
         Returns:
-            The result; ``interrupted`` is True if Ctrl-C stopped the loop. The first Ctrl-C
-            ends the run after the current tick; a second one at once.
+            The result, with ``status`` "complete", "interrupted" (SIGINT, SIGTERM or SIGHUP:
+            the first ends the run after the current tick, a second SIGINT at once) or
+            "diverged" (a non-finite state or a robot outside the arena; ``stop_reason`` says
+            why). Every status carries the rows up to where the run stopped.
         """
         episode = self._start()
         n_ticks = self.scenario.n_ticks
-        series = SeriesAccumulator(self.n, capacity=n_ticks + 1)
+        series = SeriesAccumulator(self.n, spill=spill)
         bar = _progress(n_ticks, self.scenario.name) if progress else None
-        interrupted = False
+        end = _End()
+        messages_before = len(world_messages())
         started = time.perf_counter()
-        stop = _StopRequest()
+        stop = StopRequest()
         try:
             for tick in range(n_ticks + 1):
                 state = self._decide(episode, tick, final=tick == n_ticks)
                 series.add(state)
                 for observe in observers:
                     observe(state)
-                if state.final:
-                    break
-                if stop.requested:
-                    # Stop between ticks: the last row, the observers' last frame and the
-                    # final positions all describe the same state.
-                    interrupted = True
+                if state.final or end.check(state, stop, self.info):
                     break
                 self._act(episode, state)
                 if bar is not None:
                     bar.update(1)
         except KeyboardInterrupt:  # a second Ctrl-C, or no handler outside the main thread
-            interrupted = True
+            end.status, end.signum = "interrupted", end.signum or signal.SIGINT
         finally:
             stop.release()
             if bar is not None:
@@ -142,7 +150,9 @@ class Simulation:
         wall = time.perf_counter() - started
         if not len(series):  # interrupted before the first measurement
             series.add(self._decide(episode, 0, final=True))
-        return self._result(series, episode, wall, interrupted)
+        series.close()
+        end.messages = world_messages()[messages_before:]
+        return self._result(series, episode, wall, end)
 
     def _start(self) -> _Episode:
         """Reset the world to the start state and make the run's fresh random streams."""
@@ -247,7 +257,7 @@ class Simulation:
             world.set_sources(episode.sources.positions)
 
     def _result(
-        self, series: SeriesAccumulator, episode: _Episode, wall: float, interrupted: bool
+        self, series: SeriesAccumulator, episode: _Episode, wall: float, end: _End
     ) -> RunResult:
         # The final measurement's decision is never acted on: its solve is not counted.
         acted = slice(0, max(0, len(series) - 1))
@@ -263,14 +273,18 @@ class Simulation:
             positions_final=self.world.positions(),
             sources_final=episode.sources.positions.copy(),
             wall_time_s=wall,
-            interrupted=interrupted,
+            interrupted=end.status == "interrupted",
             n_sensors=len(self.sensors),
             warnings=self.world.warnings(),
+            status=end.status,
+            stop_reason=end.reason,
+            stop_signal=end.signum,
             extra={
                 "min_pair_distance": float(pair.min()),
                 "robot_contacts": int(self.world.contact_count),
                 "safety_solve_ms_mean": float(np.mean(solve_ms)) if len(solve_ms) else 0.0,
                 "safety_failures": int(series.column("safety_failed")[acted].sum()),
+                "mujoco_messages": end.messages,
             },
             series={
                 "min_pair_distance": pair,
@@ -280,28 +294,27 @@ class Simulation:
         )
 
 
-class _StopRequest:
-    """Turns the first Ctrl-C (SIGINT) into a request to stop at the end of the current tick.
-
-    A second Ctrl-C raises KeyboardInterrupt at once, as usual. Signal handlers can only be
-    installed from the main thread; elsewhere this does nothing and Ctrl-C raises as usual.
-    """
+class _End:
+    """How a run ended: its status, the stop signal, or the reason it diverged."""
 
     def __init__(self) -> None:
-        self.requested = False
-        self._previous: Any = None
-        if threading.current_thread() is threading.main_thread():
-            self._previous = signal.signal(signal.SIGINT, self._handle)
+        self.status = "complete"
+        self.signum: int | None = None
+        self.reason: str | None = None
+        self.messages: list[str] = []
 
-    def _handle(self, signum: int, frame: Any) -> None:
-        self.requested = True
-        signal.signal(signal.SIGINT, self._previous)
-
-    def release(self) -> None:
-        """Put the previous handler back."""
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
-            self._previous = None
+    def check(self, state: TickState, stop: StopRequest, info: RunInfo) -> bool:
+        """Whether the run stops after ``state`` (observed; its decision not acted on)."""
+        reason = divergence(state, info.arena_size, info.hull_radius)
+        if reason is not None:
+            self.status, self.reason = "diverged", reason
+            return True
+        if stop.requested:
+            # Stop between ticks: the last row, the observers' last frame and the final
+            # positions all describe the same state.
+            self.status, self.signum = "interrupted", stop.signum
+            return True
+        return False
 
 
 def make_reference_filter(scenario: Scenario, world: World) -> ReferenceFilter:
@@ -322,6 +335,11 @@ def make_reference_filter(scenario: Scenario, world: World) -> ReferenceFilter:
             kd=scenario.control.kd,
         )
     raise ValueError(f"unknown safety mode {scenario.safety.mode!r}")  # pragma: no cover
+
+
+def world_messages() -> list[str]:
+    """MuJoCo's warning texts so far in this process (kept out of ``MUJOCO_LOG.TXT``)."""
+    return list(_MESSAGES)
 
 
 def _progress(total: int, name: str) -> Any:

@@ -17,6 +17,19 @@ import numpy as np
 from masnet_mj.model_files import models_dir
 from masnet_mj.naming import robot_name, robot_prefix, source_name, source_prefix
 
+#: MuJoCo's warning texts since the process started, at most MAX_MESSAGES of them. MuJoCo
+#: would otherwise append them to ``MUJOCO_LOG.TXT`` in the working directory.
+MESSAGES: list[str] = []
+MAX_MESSAGES = 20
+
+
+def _keep_message(text: str) -> None:
+    if len(MESSAGES) < MAX_MESSAGES:
+        MESSAGES.append(text)
+
+
+mujoco.set_mju_user_warning(_keep_message)
+
 
 def build_spec(
     n_robots: int,

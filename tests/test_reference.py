@@ -31,6 +31,7 @@ def _close(a: object, b: object) -> bool:
 def test_summary_matches_reference(name: str, seed: int) -> None:
     expected = json.loads((REFERENCE / f"{name}-seed{seed}.json").read_text())
     actual = reference_summary(name, seed)
-    assert sorted(actual) == sorted(expected)
+    # Keys added since the references were made are new figures, not changed ones.
+    assert set(expected) <= set(actual)
     different = [k for k in expected if not _close(actual[k], expected[k])]
     assert not different, {k: (actual[k], expected[k]) for k in different}
