@@ -130,7 +130,11 @@ class Simulation:
         messages_before = len(world_messages())
         started = time.perf_counter()
         stop = StopRequest()
+        # A diverging run overflows on its way out; the divergence check reports it in one
+        # line, so numpy's warnings would only repeat it on stderr.
+        quiet = np.errstate(over="ignore", invalid="ignore", divide="ignore")
         try:
+            quiet.__enter__()
             for tick in range(n_ticks + 1):
                 state = self._decide(episode, tick, final=tick == n_ticks)
                 series.add(state)
@@ -144,6 +148,7 @@ class Simulation:
         except KeyboardInterrupt:  # a second Ctrl-C, or no handler outside the main thread
             end.status, end.signum = "interrupted", end.signum or signal.SIGINT
         finally:
+            quiet.__exit__(None, None, None)
             stop.release()
             if bar is not None:
                 bar.close()

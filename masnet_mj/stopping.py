@@ -73,3 +73,39 @@ def deferred() -> Iterator[list[int]]:
     finally:
         for signum, handler in previous.items():
             signal.signal(signum, handler)
+
+
+class Interrupted(KeyboardInterrupt):
+    """A stop signal outside a run (loading, building): nothing ran, nothing to write.
+
+    Attributes:
+        signum: The signal.
+    """
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def raising() -> Iterator[None]:
+    """SIGTERM and SIGHUP raise :class:`Interrupted`, as SIGINT raises KeyboardInterrupt.
+
+    Python's default for them is to die at once, with no ``finally`` run: a recording without
+    its footer, a folder without its files. Inside this block a run (which installs its own
+    handlers) and file writing (:func:`deferred`) still take precedence.
+    """
+
+    def handle(signum: int, frame: Any) -> None:
+        raise Interrupted(signum)
+
+    previous: dict[int, Any] = {}
+    if threading.current_thread() is threading.main_thread():
+        for signum in STOP_SIGNALS:
+            if signum != signal.SIGINT:
+                previous[signum] = signal.signal(signum, handle)
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)

@@ -150,7 +150,7 @@ def test_unwritable_out_is_an_error_before_the_run(tmp_path, scenario_dir, capsy
     code, stdout, err = _run(
         ["run", scenario_dir / "paper-static-cvt.toml", "--out", blocker / "sub"], capsys
     )
-    assert code == 2 and "is not a folder" in err and stdout == ""
+    assert code == 2 and "cannot be written (Not a directory)" in err and stdout == ""
 
 
 def test_console_script_exits_2_without_traceback(tmp_path):

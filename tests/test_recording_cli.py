@@ -46,7 +46,7 @@ def test_unwritable_rrd_path_is_one_line_error_before_run(tmp_path: Path) -> Non
     )
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and "r.rrd" in lines[0] and "is not a folder" in lines[0], done.stderr
+    assert len(lines) == 1 and "r.rrd" in lines[0] and "not a folder" in lines[0], done.stderr
     assert not out.exists(), "the run started"
 
 

@@ -137,3 +137,34 @@ def test_robot_radius_constant_matches_model():
     world = World.build(np.array([[0.5, 0.5]]), np.zeros((0, 2)))
     assert world.hull_radius == ROBOT_RADIUS
     np.testing.assert_allclose(world.model.jnt_range[:2], [[0.02, 0.98], [0.02, 0.98]])
+
+
+def test_set_of_a_whole_table_merges_into_the_files(scenario_dir):
+    from masnet_mj.scenario import load_scenario
+
+    path = scenario_dir / "paper-static-consensus.toml"
+    merged = load_scenario(path, ["policy={encroach_gain=0.5}", "safety={max_speed=0.2}"])
+    assert merged.policy.algorithm == "consensus" and merged.policy.encroach_gain == 0.5
+    assert merged.safety.mode == "mink" and merged.safety.max_speed == 0.2
+
+
+def test_set_of_a_table_with_an_unknown_key_names_it(scenario_dir):
+    import pytest
+
+    from masnet_mj.exceptions import ScenarioError
+    from masnet_mj.scenario import load_scenario
+
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(scenario_dir / "paper-static-cvt.toml", ["policy={bogus=1}"])
+    assert str(info.value).startswith("--set: policy.bogus: unknown key. Available keys: ")
+
+
+def test_a_scenario_file_is_read_no_further_than_its_bound(tmp_path):
+    import pytest
+
+    from masnet_mj.exceptions import ScenarioError
+    from masnet_mj.scenario import load_scenario
+
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("/dev/zero")
+    assert str(info.value) == "/dev/zero: is larger than 1 MiB"

@@ -1,18 +1,21 @@
 """The ``masnet-mj`` command line: one module per command.
 
-Exit status: 0 on success, 2 on bad input (one line on stderr naming the file or ``--set``,
-the key and the reason), 130 when interrupted with Ctrl-C (the files of what ran are still
-written, marked as interrupted; so is a ``--rrd`` recording, which stays loadable).
+Exit status: 0 on success; 2 on bad input (one line on stderr naming the file or ``--set``,
+the key and the reason) or an output that cannot be written; 3 when the run diverged; 128 + the
+signal when SIGINT (130), SIGHUP (129) or SIGTERM (143) stopped it (the files of what ran are
+still written, marked as interrupted; so is a ``--rrd`` recording, which stays loadable).
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from collections.abc import Sequence
 
+from masnet_mj import stopping
 from masnet_mj.cli import compare, run, view
-from masnet_mj.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED
+from masnet_mj.cli.common import EXIT_BAD_INPUT
 from masnet_mj.exceptions import MasnetError
 
 #: The subcommands, each a module with ``add_parser(subparsers)`` and ``main(args) -> int``.
@@ -35,15 +38,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
     args = parser().parse_args(argv)
     try:
-        return COMMANDS[args.command].main(args)
+        with stopping.raising():
+            return COMMANDS[args.command].main(args)
     except MasnetError as exc:
         print(f"masnet-mj: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        # Outside the loop (building the world, writing files): the loop itself stops cleanly
-        # and returns a result marked as interrupted.
+    except KeyboardInterrupt as exc:
+        # Outside the loop (loading, building the world): nothing ran. The loop itself stops
+        # cleanly and returns a result marked as interrupted, and writing holds signals.
         print("masnet-mj: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        signum = exc.signum if isinstance(exc, stopping.Interrupted) else signal.SIGINT
+        return stopping.exit_status(signum)
 
 
 __all__ = ["COMMANDS", "main", "parser"]

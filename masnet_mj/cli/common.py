@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import signal
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
+from masnet_mj import stopping
 from masnet_mj.scenario import Scenario, load_scenario
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130
 
 
@@ -44,3 +49,14 @@ def given_overrides(args: argparse.Namespace) -> list[str]:
     if args.duration is not None:
         given.append(f"--duration {args.duration}")
     return given
+
+
+def exit_status(result: Any, held: Sequence[int] = ()) -> int:
+    """The status of a command whose run ended as ``result`` (signals ``held`` while writing)."""
+    if result.status == "diverged":
+        return EXIT_DIVERGED
+    if result.status == "interrupted":
+        return stopping.exit_status(result.stop_signal or signal.SIGINT)
+    if held:
+        return stopping.exit_status(held[0])
+    return EXIT_OK

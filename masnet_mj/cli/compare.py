@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from masnet_mj.cli.common import EXIT_INTERRUPTED, add_scenario_options, load
+from masnet_mj.cli.common import EXIT_OK, add_scenario_options, exit_status, load
 
 
 def add_parser(sub: Any) -> None:
@@ -20,25 +20,38 @@ def add_parser(sub: Any) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run the command; returns the exit status."""
-    from masnet_mj.output import check_writable, write_run
+    from masnet_mj import stopping
+    from masnet_mj.output import RunFolder, check_distinct, distinct_folders, probe_folder
     from masnet_mj.simulation import Simulation
 
     # Validate every file before running any, so a typo in the last one costs no run time.
     first = load(args.scenarios[0], args)
     scenarios = [first] + [load(p, args, seed=first.seed) for p in args.scenarios[1:]]
+    folders: list[RunFolder | None] = [None] * len(scenarios)
     if args.out is not None:
-        check_writable(args.out)
-    rows = []
-    for scenario in scenarios:
-        result = Simulation(scenario).run(progress=True)
-        summary = result.summary()
-        if args.out is not None:
-            write_run(result, args.out / scenario.name)
-        rows.append(summary)
-        if result.interrupted:
+        for path in args.scenarios:
+            check_distinct(path, args.out, None)
+        probe_folder(args.out, "--out")
+        # Two scenarios of one name (or one file given twice) get folders of their own.
+        paths = distinct_folders(args.out, [s.name for s in scenarios])
+        folders = [RunFolder(path) for path in paths]
+    rows, status = [], EXIT_OK
+    for scenario, folder in zip(scenarios, folders, strict=True):
+        sim = Simulation(scenario)
+        if folder is not None:
+            folder.begin(sim.n)
+        result = sim.run(
+            observers=[folder] if folder else [],
+            progress=True,
+            spill=folder.spill if folder else None,
+        )
+        with stopping.deferred() as held:
+            rows.append(folder.finish(result) if folder is not None else result.summary())
+        status = exit_status(result, held)
+        if status != EXIT_OK:
             break
     print(format_comparison(rows))
-    return EXIT_INTERRUPTED if rows[-1]["interrupted"] else 0
+    return status
 
 
 def format_comparison(rows: Sequence[dict[str, Any]]) -> str:
@@ -53,7 +66,7 @@ def format_comparison(rows: Sequence[dict[str, Any]]) -> str:
             f"{r['scenario']:<28} {r['algorithm']:<10} {r['h1_final']:>10.6f} "
             f"{r['h1_tail_mean']:>10.6f} {r['h2_final']:>10.3e} {r['h2_tail_mean']:>10.3e} "
             f"{r['mean_centroid_distance_final']:>8.5f}"
-            + ("  (interrupted)" if r["interrupted"] else "")
+            + ("" if r["status"] == "complete" else f"  ({r['status']})")
         )
     if len(rows) > 1 and rows[0]["h2_tail_mean"] > 0:
         for r in rows[1:]:

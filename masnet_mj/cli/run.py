@@ -10,8 +10,8 @@ from typing import Any
 
 from masnet_mj.cli.common import (
     EXIT_BAD_INPUT,
-    EXIT_INTERRUPTED,
     add_scenario_options,
+    exit_status,
     given_overrides,
     load,
 )
@@ -49,27 +49,46 @@ def main(args: argparse.Namespace) -> int:
     recording = _check_recording_options(args)
     # Imported after the recording options: --render must choose MuJoCo's GL backend before
     # MuJoCo is first imported (by the simulation).
-    from masnet_mj.output import check_writable, write_run
+    from masnet_mj.output import RunFolder, check_distinct, probe_folder
     from masnet_mj.simulation import Simulation
 
-    check_writable(out_dir)
+    check_distinct(args.scenario, out_dir, args.rrd)
+    probe_folder(out_dir, "--out")
     sim = Simulation(scenario)
+    folder = RunFolder(out_dir)
+    folder.begin(sim.n)
     recording_failure = None
     if not recording:
-        # Recording off: the rerun module is never imported and no observer runs.
-        result = sim.run(progress=True)
+        # Recording off: the rerun module is never imported and no recorder runs.
+        result = sim.run(observers=[folder], progress=True, spill=folder.spill)
     else:
-        result, recording_failure = _run_recorded(sim, args)
-    summary = write_run(result, out_dir)
-    _print_summary(summary, out_dir)
+        result, recording_failure = _run_recorded(sim, args, folder)
+    return _finish(result, folder, args, recording_failure)
+
+
+def _finish(
+    result: Any, folder: Any, args: argparse.Namespace, recording_failure: str | None
+) -> int:
+    """Write the run's files (holding signals meanwhile), print its summary, choose the status."""
+    from masnet_mj import stopping
+
+    write_failure = None
+    with stopping.deferred() as held:
+        try:
+            summary = folder.finish(result)
+        except OSError as exc:  # a full disk, a folder removed under us
+            summary = result.summary()
+            write_failure = f"--out {folder.path}: cannot be written ({exc.strerror or exc})"
+    _print_summary(summary, folder.path, written=write_failure is None)
     if args.rrd is not None and recording_failure is None:
         print(f"  wrote {args.rrd} (open it with: masnet-mj view {args.rrd})")
-    if result.interrupted:
-        return EXIT_INTERRUPTED
-    if recording_failure is not None:
-        print(f"masnet-mj: {recording_failure}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    return 0
+    if result.status == "diverged":
+        print(f"masnet-mj: diverged: {result.stop_reason}", file=sys.stderr)
+    for failure in (write_failure, recording_failure):
+        if failure is not None:
+            print(f"masnet-mj: {failure}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+    return exit_status(result, held)
 
 
 def _check_recording_options(args: argparse.Namespace) -> bool:
@@ -78,7 +97,7 @@ def _check_recording_options(args: argparse.Namespace) -> bool:
         # First: masnet_mj.output imports the simulation, and so MuJoCo.
         _prepare_headless_gl()
     from masnet_mj.exceptions import OutputError
-    from masnet_mj.output import check_file_writable
+    from masnet_mj.output import probe_file
 
     recording = args.rrd is not None or args.spawn
     if not recording:
@@ -89,7 +108,7 @@ def _check_recording_options(args: argparse.Namespace) -> bool:
     if args.rrd_hz is not None and not (args.rrd_hz > 0 and args.rrd_hz < float("inf")):
         raise OutputError(f"--rrd-hz: must be a positive number of Hz, got {args.rrd_hz}")
     if args.rrd is not None:
-        check_file_writable(args.rrd)
+        probe_file(args.rrd, "--rrd")
     if args.spawn and sys.platform.startswith("linux"):
         if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
             raise OutputError(
@@ -115,7 +134,7 @@ def _prepare_headless_gl() -> None:
             return
 
 
-def _run_recorded(sim: Any, args: argparse.Namespace) -> tuple[Any, str | None]:
+def _run_recorded(sim: Any, args: argparse.Namespace, folder: Any) -> tuple[Any, str | None]:
     """Run with a recorder; returns the result and why the recording failed (or None)."""
     from masnet_mj import recording
 
@@ -141,7 +160,7 @@ def _run_recorded(sim: Any, args: argparse.Namespace) -> tuple[Any, str | None]:
         frames=camera.render if camera is not None else None,
     )
     try:
-        result = sim.run(observers=[recorder], progress=True)
+        result = sim.run(observers=[folder, recorder], progress=True, spill=folder.spill)
     finally:
         # Also after Ctrl-C (run() returns normally, marked interrupted) or an error: the
         # buffered series are sent and the file gets its footer, so it loads.
@@ -160,8 +179,10 @@ def _given_overrides(args: argparse.Namespace) -> list[str]:
     return given
 
 
-def _print_summary(summary: dict[str, Any], out_dir: Path) -> None:
-    state = "INTERRUPTED at" if summary["interrupted"] else "ran"
+def _print_summary(summary: dict[str, Any], out_dir: Path, written: bool = True) -> None:
+    state = {"complete": "ran", "interrupted": "INTERRUPTED at", "diverged": "DIVERGED at"}[
+        summary["status"]
+    ]
     print(
         f"{summary['scenario']}: {state} {summary['sim_time_s']:.2f} s simulated in "
         f"{summary['wall_time_s']:.2f} s ({summary['algorithm']}, {summary['n_robots']} robots, "
@@ -179,4 +200,5 @@ def _print_summary(summary: dict[str, Any], out_dir: Path) -> None:
     )
     for warning in summary["mujoco_warnings"]:
         print(f"  MuJoCo warning: {warning}")
-    print(f"  wrote {out_dir / 'summary.json'} and {out_dir / 'metrics.csv'}")
+    if written:
+        print(f"  wrote {out_dir / 'summary.json'} and {out_dir / 'metrics.csv'}")

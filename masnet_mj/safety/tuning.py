@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NoReturn
 
 import numpy as np
 
@@ -86,29 +87,32 @@ def derive_tuning(
     tests/test_safety_mink_layer.py). Both are capped at 1, mink's largest.
 
     A pair that comes into range already closing at w still stops short iff w <= |r_fast| s,
-    with r_fast the fast root of the equation above. Two robots close at most at
-    2 sqrt(2) max_speed (head on, each at max_speed on both axes), so pairs farther apart than
-    min_distance + that speed / r_fast cannot bind: that is the detection distance. (This holds
-    while braking does not saturate the motors.)
+    r_fast the fast root above. Two robots close at most at 2 sqrt(2) max_speed, so pairs
+    farther apart than min_distance + that speed / r_fast cannot bind: the detection distance
+    (while braking does not saturate the motors).
 
     Args:
-        kp: PD proportional gain [1/s^2].
-        kd: PD derivative gain [1/s]; must be positive, since the PD law follows the reference
-            velocity through it.
+        kp, kd: PD gains [1/s^2], [1/s]; kd > 0 (the PD law follows the reference through it).
         dt: Control period [s].
-        max_speed: Largest reference speed along each axis [m/s].
-        min_distance: Smallest gap left between two hull surfaces [m].
+        max_speed, min_distance: Reference speed cap per axis [m/s]; gap kept [m].
 
     Raises:
-        MasnetError: If kd is not positive.
+        MasnetError: If kd is not positive, or the gains are too extreme to tune the layer.
     """
     if kd <= 0:
         raise MasnetError("safety.mode = 'mink' needs control.kd > 0")
-    stiffness = kd + kp * dt
-    rate = kd**2 / (8.0 * stiffness)
-    # The discriminant is kd^2 / 2 in exact arithmetic; the clamp only guards against rounding.
-    r_fast = 0.5 * (kd + math.sqrt(max(0.0, kd**2 - 4.0 * stiffness * rate)))
-    closing = 2.0 * math.sqrt(2.0) * max_speed
+    try:
+        stiffness = kd + kp * dt
+        rate = kd**2 / (8.0 * stiffness)
+        # The discriminant is kd^2 / 2 in exact arithmetic; the clamp only guards rounding.
+        r_fast = 0.5 * (kd + math.sqrt(max(0.0, kd**2 - 4.0 * stiffness * rate)))
+        closing = 2.0 * math.sqrt(2.0) * max_speed
+        detection = min_distance + closing / r_fast
+    except (OverflowError, ZeroDivisionError):
+        rate, detection = math.nan, math.nan
+    # Absurd gains (kd = 1e308, 1e-300) overflow or underflow; mink needs gains in (0, 1].
+    if not (math.isfinite(detection) and rate * dt**2 > 0.0):
+        _untunable(kp, kd, max_speed, rate)
     return Tuning(
         kp=kp,
         kd=kd,
@@ -118,5 +122,12 @@ def derive_tuning(
         approach_rate=rate,
         configuration_gain=min(1.0, rate * dt),
         collision_gain=min(1.0, rate * dt**2),
-        detection_distance=min_distance + closing / r_fast,
+        detection_distance=detection,
+    )
+
+
+def _untunable(kp: float, kd: float, max_speed: float, rate: float) -> NoReturn:
+    raise MasnetError(
+        f"control.kd: safety.mode = 'mink' cannot be tuned for kp = {kp:g} /s^2, "
+        f"kd = {kd:g} /s, max_speed = {max_speed:g} m/s (approach rate {rate:g} /s)"
     )

@@ -94,10 +94,13 @@ def _check_start_box_fits(r: RobotConfig) -> None:
     width, height = bx1 - bx0, by1 - by0
     if width <= 0 or height <= 0:
         _fail(r, "robots.start_box", "leaves no room for a hull inside the arena")
+    if r.min_separation < 2 * ROBOT_RADIUS:
+        _fail(r, "robots.min_separation", f"must be at least the hull diameter {2 * ROBOT_RADIUS}")
     # Random sequential placement jams near 55 % cover of discs of diameter
     # min_separation over the box grown by half a disc each side; ask for at most 50 %.
+    # (Written as ratios to d so that a huge d cannot overflow d * d.)
     d = r.min_separation
-    fits = 0.5 * (width + d) * (height + d) / (math.pi * d * d / 4)
+    fits = 0.5 * ((width + d) / d) * ((height + d) / d) * 4 / math.pi
     if r.count > fits:
         _fail(
             r,
@@ -105,8 +108,6 @@ def _check_start_box_fits(r: RobotConfig) -> None:
             f"{r.count} robots {r.min_separation} m apart do not fit in robots.start_box",
             ("robots.count", "robots.start_box"),
         )
-    if r.min_separation < 2 * ROBOT_RADIUS:
-        _fail(r, "robots.min_separation", f"must be at least the hull diameter {2 * ROBOT_RADIUS}")
 
 
 def check_control(c: ControlConfig) -> None:

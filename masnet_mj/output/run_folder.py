@@ -1,0 +1,141 @@
+"""A run's folder: ``metrics.csv`` and ``summary.json``, streamed while the run goes.
+
+While the run goes, its rows are appended to ``metrics.partial.csv`` and flushed at least every
+:data:`FLUSH_SECONDS` of wall time, so a run killed outright (SIGKILL, a power cut) leaves its
+rows up to the last flush in a file that says it is partial; the series themselves spill to
+``.series.partial.f64`` so memory stays bounded. At the end ``metrics.csv`` and then
+``summary.json`` are written atomically and the partial files removed. A previous run's
+``summary.json`` is removed before anything else, so a folder that holds a ``summary.json``
+holds the ``metrics.csv`` of the same run.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import IO, Any
+
+from masnet_mj.output.files import csv_cell, json_text, write_atomic
+from masnet_mj.output.paths import inside
+from masnet_mj.result import RunResult
+from masnet_mj.tick import TickState
+
+#: Longest wall time between two flushes of the partial rows [s].
+FLUSH_SECONDS = 2.0
+
+
+def csv_header(n_robots: int) -> list[str]:
+    """The columns of ``metrics.csv``."""
+    return (
+        ["t", "h1", "h2", "mean_centroid_distance"]
+        + [f"workload_{i:02d}" for i in range(n_robots)]
+        + ["min_pair_distance", "robot_contacts", "encroaching"]
+    )
+
+
+def csv_row(values: list[Any]) -> str:
+    """One line of ``metrics.csv``."""
+    return ",".join(csv_cell(v) for v in values) + "\n"
+
+
+def _state_row(state: TickState) -> list[Any]:
+    return [
+        float(state.time),
+        float(state.h1),
+        float(state.h2),
+        float(state.mean_centroid_distance),
+        *(float(w) for w in state.partition.masses),
+        float(state.min_pair_distance),
+        int(state.robot_contacts),
+        state.encroaching,
+    ]
+
+
+def write_metrics(result: RunResult, handle: IO[str]) -> None:
+    """The whole ``metrics.csv`` of a result, row by row."""
+    handle.write(",".join(csv_header(result.workloads.shape[1])) + "\n")
+    extra = list(result.series.values())
+    for k in range(len(result.times)):
+        values: list[Any] = [
+            float(result.times[k]),
+            float(result.h1[k]),
+            float(result.h2[k]),
+            float(result.mean_centroid_distance[k]),
+            *(float(w) for w in result.workloads[k]),
+            *(column[k].item() for column in extra),
+        ]
+        handle.write(csv_row(values))
+
+
+class RunFolder:
+    """The folder of one run: begun before the run, streamed during it, finished after.
+
+    Args:
+        path: The folder (created by :meth:`begin`).
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._partial: IO[str] | None = None
+        self._pending: list[str] = []
+        self._flushed = 0.0
+
+    @property
+    def spill(self) -> Path:
+        """Where the run's series spill (see :class:`~masnet_mj.series.SeriesAccumulator`)."""
+        return inside(self.path / ".series.partial.f64", self.path)
+
+    @property
+    def partial(self) -> Path:
+        return inside(self.path / "metrics.partial.csv", self.path)
+
+    def begin(self, n_robots: int) -> None:
+        """Create the folder, drop a previous run's pair of files, open the partial rows."""
+        self.path.mkdir(parents=True, exist_ok=True)
+        for name in ("summary.json", "metrics.csv"):  # the summary first: see the module doc
+            inside(self.path / name, self.path).unlink(missing_ok=True)
+        self._partial = open(self.partial, "w", encoding="utf-8", newline="")
+        self._partial.write(",".join(csv_header(n_robots)) + "\n")
+        self._flushed = time.monotonic()
+
+    def __call__(self, state: TickState) -> None:
+        """Observe one tick: append its row, flushing every FLUSH_SECONDS."""
+        if self._partial is None:
+            return
+        self._pending.append(csv_row(_state_row(state)))
+        if time.monotonic() - self._flushed >= FLUSH_SECONDS:
+            self._flush()
+
+    def _flush(self) -> None:
+        # Whole lines only: a kill between two flushes loses rows, never leaves half of one.
+        assert self._partial is not None
+        self._partial.write("".join(self._pending))
+        self._partial.flush()
+        self._pending.clear()
+        self._flushed = time.monotonic()
+
+    def finish(self, result: RunResult) -> dict[str, Any]:
+        """Write ``metrics.csv`` then ``summary.json``; remove the partial files.
+
+        Raises:
+            OSError: If a file cannot be written (a full disk); the partial files then stay.
+        """
+        if self._partial is not None:
+            self._flush()
+            self._partial.close()
+            self._partial = None
+        summary = result.summary()
+        write_atomic(
+            inside(self.path / "metrics.csv", self.path), lambda h: write_metrics(result, h)
+        )
+        write_atomic(inside(self.path / "summary.json", self.path), json_text(summary))
+        self.partial.unlink(missing_ok=True)
+        self.spill.unlink(missing_ok=True)
+        return summary
+
+
+def write_run(result: RunResult, out_dir: Path) -> dict[str, Any]:
+    """Write the files of a run that was not streamed; return the summary."""
+    folder = RunFolder(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    return folder.finish(result)

@@ -1,0 +1,96 @@
+"""Results survive signals and kills: real subprocesses, real signals."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper-dynamic-consensus.toml"
+
+
+def _start(out: Path, *extra: str) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [sys.executable, "-m", "masnet_mj", "run", str(SCENARIO), "--out", str(out), *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _wait_until_running(out: Path, rows: int = 20, timeout: float = 60.0) -> None:
+    """Until the run has flushed some rows (the partial file is flushed every 2 s)."""
+    partial = out / "metrics.partial.csv"
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if partial.exists() and partial.read_text().count("\n") > rows:
+            return
+        time.sleep(0.1)
+    raise AssertionError("the run did not start")
+
+
+@pytest.mark.parametrize(
+    ("signum", "status"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129), (signal.SIGINT, 130)]
+)
+def test_a_stop_signal_writes_the_results_so_far(tmp_path, signum, status):
+    out, rrd = tmp_path / "out", tmp_path / "run.rrd"
+    process = _start(out, "--rrd", str(rrd))
+    _wait_until_running(out)
+    process.send_signal(signum)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == status, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and 0 < summary["sim_time_s"] < 60
+    rows = (out / "metrics.csv").read_text().count("\n") - 1
+    assert rows == round(summary["sim_time_s"] * 50) + 1
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.csv", "summary.json"]
+    verify = subprocess.run(
+        [sys.executable, "-m", "rerun_cli", "rrd", "verify", str(rrd)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert verify.returncode == 0, verify.stderr
+
+
+def test_two_quick_ctrl_c_still_write_the_results(tmp_path):
+    out = tmp_path / "out"
+    process = _start(out)
+    _wait_until_running(out)
+    process.send_signal(signal.SIGINT)
+    time.sleep(0.02)
+    process.send_signal(signal.SIGINT)
+    process.communicate(timeout=60)
+    assert process.returncode == 130
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+
+
+def test_a_kill_leaves_the_rows_up_to_the_last_flush(tmp_path):
+    out = tmp_path / "out"
+    process = _start(out)
+    _wait_until_running(out, rows=100)
+    os.kill(process.pid, signal.SIGKILL)
+    process.communicate(timeout=60)
+    lines = (out / "metrics.partial.csv").read_text().splitlines()
+    assert lines[0].startswith("t,h1,h2,") and len(lines) > 100
+    # whole rows only, each with every column, times in order
+    width = len(lines[0].split(","))
+    assert all(len(line.split(",")) == width for line in lines[1:])
+    times = [float(line.split(",")[0]) for line in lines[1:]]
+    assert times == sorted(times) and times[0] == 0.0
+    assert not (out / "summary.json").exists()
+
+
+def test_a_signal_while_the_world_is_built_is_an_interruption(tmp_path):
+    out = tmp_path / "out"
+    process = _start(out, "--set", "robots.count=300", "--set", "robots.start_box=[[0,0],[1,1]]")
+    time.sleep(1.2)  # past Python's own start-up: loading or building (or just running)
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 143 and "Traceback" not in err
