@@ -3,6 +3,12 @@
 Uses the mirror construction: reflecting the generators across the four walls makes the
 Voronoi cells of the original generators exactly their cells clipped to the square, with no
 polygon clipping. Plain numpy and scipy.
+
+:func:`voronoi_neighbours` gives the neighbour pairs alone, with array operations on qhull's
+diagram (about n log n, qhull's cost); :func:`bounded_voronoi` is the reference, which also
+builds every cell with a loop in Python. Both keep a pair iff its Voronoi ridge is longer than
+``_MIN_RIDGE``; tests check they agree on random and near-degenerate configurations
+(tests/test_voronoi.py).
 """
 
 from __future__ import annotations
@@ -44,16 +50,7 @@ def bounded_voronoi(points: np.ndarray, size: float = 1.0) -> BoundedVoronoi:
     if n == 1:
         square = np.array([[0.0, 0.0], [size, 0.0], [size, size], [0.0, size]])
         return BoundedVoronoi(cells=[square], neighbours=np.zeros((0, 2), dtype=np.intp))
-    x, y = points[:, 0], points[:, 1]
-    mirrored = np.concatenate(
-        [
-            points,
-            np.column_stack([-x, y]),
-            np.column_stack([2 * size - x, y]),
-            np.column_stack([x, -y]),
-            np.column_stack([x, 2 * size - y]),
-        ]
-    )
+    mirrored = _mirrored(points, size)
     try:
         vor = Voronoi(mirrored)
     except QhullError as exc:
@@ -73,3 +70,53 @@ def bounded_voronoi(points: np.ndarray, size: float = 1.0) -> BoundedVoronoi:
     pairs = np.sort(ridges[inside][length > _MIN_RIDGE], axis=1)
     order = np.lexsort((pairs[:, 1], pairs[:, 0]))
     return BoundedVoronoi(cells=cells, neighbours=pairs[order].astype(np.intp))
+
+
+def voronoi_neighbours(points: np.ndarray, size: float = 1.0) -> np.ndarray:
+    """Index pairs of the cells of ``points`` clipped to (0, size)^2 that share a boundary
+    segment: :func:`bounded_voronoi`'s ``neighbours``, without building the cells.
+
+    The same qhull diagram of the same mirrored points, read with array operations only, so the
+    ridge lengths are the reference's to the last bit, degenerate inputs included. (A Delaunay
+    triangulation with circumcentres computed here is about 1.5 times faster, but disagrees on
+    near-co-circular generators: qhull merges such triangles into one Voronoi vertex, a ridge
+    of length 0, where exact circumcentres are up to 1e-7 m apart; measured in docs/swarm.md.)
+
+    Args:
+        points: Generators, strictly inside the square and pairwise distinct. Shape (n, 2) [m].
+        size: Side of the square [m].
+
+    Returns:
+        Pairs (i < j), sorted. Shape (p, 2) int.
+    """
+    points = np.asarray(points, dtype=float)
+    n = len(points)
+    if n < 2:
+        return np.zeros((0, 2), dtype=np.intp)
+    try:
+        vor = Voronoi(_mirrored(points, size))
+    except QhullError as exc:
+        raise ValueError(f"Voronoi diagram failed (coincident generators?): {exc}") from None
+    ridges = vor.ridge_points
+    inside = (ridges[:, 0] < n) & (ridges[:, 1] < n)
+    # In 2-D every ridge has two vertex ids (-1 for a vertex at infinity); ridges between two
+    # original generators are bounded, since the mirror images surround them.
+    ends = np.asarray(vor.ridge_vertices, dtype=np.intp).reshape(-1, 2)[inside]
+    length = np.linalg.norm(vor.vertices[ends[:, 0]] - vor.vertices[ends[:, 1]], axis=1)
+    pairs = np.sort(ridges[inside][length > _MIN_RIDGE], axis=1)
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return pairs[order].astype(np.intp)
+
+
+def _mirrored(points: np.ndarray, size: float) -> np.ndarray:
+    """The points, then their reflections across x = 0, x = size, y = 0, y = size. Shape (5n, 2)."""
+    x, y = points[:, 0], points[:, 1]
+    return np.concatenate(
+        [
+            points,
+            np.column_stack([-x, y]),
+            np.column_stack([2 * size - x, y]),
+            np.column_stack([x, -y]),
+            np.column_stack([x, 2 * size - y]),
+        ]
+    )

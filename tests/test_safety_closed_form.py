@@ -195,7 +195,7 @@ def test_closed_form_is_refused_when_mink_limits_differ_from_its_tuning(changed:
     configuration_limit, velocity_limit, collision = layer.limits
     assert isinstance(configuration_limit, mink.ConfigurationLimit)
     assert isinstance(velocity_limit, mink.VelocityLimit)
-    assert isinstance(collision, safety.mink_layer._ActivePairs)
+    assert isinstance(collision, safety.ik_problem.ActivePairs)
 
     def build(tuning: Tuning) -> SeparableStep | None:
         return SeparableStep.build(

@@ -1,8 +1,9 @@
 import numpy as np
+import pytest
 
 from masnet_mj.partition import nearest_robot_brute_force
 from masnet_mj.placement import grid_sensors
-from masnet_mj.voronoi import bounded_voronoi
+from masnet_mj.voronoi import bounded_voronoi, voronoi_neighbours
 
 
 def _area(poly):
@@ -53,3 +54,52 @@ def test_single_generator_owns_the_square():
     vor = bounded_voronoi(np.array([[0.3, 0.6]]))
     np.testing.assert_allclose(_area(vor.cells[0]), 1.0)
     assert len(vor.neighbours) == 0
+
+
+# --------------------------------------------------------------------------------------------
+# The fast neighbours are the reference's, degenerate configurations included.
+
+
+def _layouts(n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    side = int(np.ceil(np.sqrt(n)))
+    indices = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2)[:n]
+    lattice = (indices + 0.5) / side
+    t = np.linspace(0.01, 0.99, n)
+    angle = rng.uniform(0.0, 2 * np.pi, n)
+    radius = 0.4 + rng.normal(0.0, 1e-12, n)
+    walls = rng.uniform(0.0, 1.0, (n, 2))
+    on_wall = rng.random((n, 2)) < 0.4
+    walls[on_wall] = rng.choice([1e-6, 1.0 - 1e-6], on_wall.sum())
+    corner = rng.choice([1e-6, 1.0 - 1e-6], (n, 2)) + rng.uniform(-1e-3, 1e-3, (n, 2))
+    layouts = {
+        "uniform": rng.uniform(0.001, 0.999, (n, 2)),
+        "lattice": lattice,
+        "lattice-jittered": lattice + rng.normal(0.0, 1e-10, lattice.shape),
+        "collinear": np.column_stack([t, np.full(n, 0.5)]),
+        "collinear-diagonal": np.column_stack([t, 0.75 - 0.5 * t]),
+        "near-cocircular": 0.5 + radius[:, None] * np.column_stack([np.cos(angle), np.sin(angle)]),
+        "near-walls": walls,
+        "near-corners": np.clip(corner, 1e-7, 1.0 - 1e-7),
+    }
+    return {name: np.unique(p, axis=0) for name, p in layouts.items()}
+
+
+@pytest.mark.parametrize("n", [12, 100, 1000])
+def test_fast_neighbours_equal_the_reference(n: int) -> None:
+    rng = np.random.default_rng(n)
+    for name, points in _layouts(n, rng).items():
+        expected = bounded_voronoi(points).neighbours
+        actual = voronoi_neighbours(points)
+        assert actual.dtype == expected.dtype, name
+        np.testing.assert_array_equal(actual, expected, err_msg=name)
+
+
+def test_fast_neighbours_follow_the_arena_size() -> None:
+    points = np.random.default_rng(7).uniform(0.1, 2.9, (40, 2))
+    np.testing.assert_array_equal(
+        voronoi_neighbours(points, 3.0), bounded_voronoi(points, 3.0).neighbours
+    )
+
+
+def test_fast_neighbours_of_one_generator_are_none() -> None:
+    assert voronoi_neighbours(np.array([[0.3, 0.6]])).shape == (0, 2)

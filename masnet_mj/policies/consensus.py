@@ -14,7 +14,7 @@ import numpy as np
 from masnet_mj import graph
 from masnet_mj.policies.base import Decision, Observation, Policy
 from masnet_mj.policies.targets import MODE_CVT, MODE_ENCROACH, Targets
-from masnet_mj.voronoi import bounded_voronoi
+from masnet_mj.voronoi import voronoi_neighbours
 
 if TYPE_CHECKING:
     from masnet_mj.scenario import Scenario
@@ -37,8 +37,9 @@ class ConsensusPolicy(Policy):
 
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
         positions = observation.positions
-        diagram = bounded_voronoi(positions, self.arena_size)
-        adjacency = graph.adjacency(self.n, self.eternal_links, diagram.neighbours)
+        # The cells are not needed here: observers that draw them compute them on demand.
+        temporary_links = voronoi_neighbours(positions, self.arena_size)
+        adjacency = graph.adjacency(self.n, self.eternal_links, temporary_links)
         targets = consensus_targets(
             positions,
             observation.partition.centroids,
@@ -47,7 +48,7 @@ class ConsensusPolicy(Policy):
             rng,
             self.encroach_gain,
         )
-        return Decision(targets, temporary_links=diagram.neighbours, cells=diagram.cells)
+        return Decision(targets, temporary_links=temporary_links)
 
 
 def encroach_threshold(own: np.ndarray, busiest: np.ndarray) -> np.ndarray:

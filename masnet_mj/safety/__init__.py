@@ -14,7 +14,8 @@ measured figures are in docs/safety.md.
 
 from masnet_mj.safety.base import PassThrough, Reference, ReferenceFilter, hold
 from masnet_mj.safety.closed_form import DAMPING, SeparableStep
-from masnet_mj.safety.mink_layer import SOLVER, MinkSafety
+from masnet_mj.safety.ik_problem import SOLVER
+from masnet_mj.safety.mink_layer import MinkSafety
 from masnet_mj.safety.tuning import Tuning, derive_tuning
 
 __all__ = [

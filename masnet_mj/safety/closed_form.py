@@ -91,7 +91,7 @@ class SeparableStep:
         self.lower_scaled = tuning.configuration_gain * lower
         self.upper_scaled = tuning.configuration_gain * upper
         self.row_scale = tuning.collision_gain / tuning.dt
-        self.near_centre_distance = radius_sum + tuning.detection_distance + self.RANGE_SLACK
+        self.detection_distance = tuning.detection_distance
 
     @classmethod
     def build(
@@ -172,44 +172,81 @@ class SeparableStep:
         """
         # About 25 numpy calls on (n, 2) arrays, each costing its call overhead more than its
         # arithmetic: constants are folded in __init__ and pair rows are formed only in range.
-        step = self.task_scale * alpha[:, None] * (targets - positions - self.site_offset)
-        if not np.isfinite(step).all():
+        step, trusted = self.steps(positions, targets, alpha)
+        if not trusted.all():
             return None
-        scaled = self.configuration_gain * positions
-        lo = np.maximum(self.lowest_step, self.lower_scaled - scaled)
-        hi = np.minimum(self.step_limit, self.upper_scaled - scaled)
-        # An empty box (a robot pushed beyond its joint range) makes the QP infeasible: mink
-        # reports that itself.
-        if (lo > hi).any():
-            return None
-        step = np.clip(step, lo, hi)
-        if len(self.first) and not self._rows_hold(positions, step):
+        if len(self.first) and self.binding(positions, step, self.first, self.second).any():
             return None
         return step / self.dt
 
-    def _rows_hold(self, positions: np.ndarray, step: np.ndarray) -> bool:
-        """Whether the displacement meets every collision row of the pairs in range, with
-        ROW_SLACK to spare.
+    def steps(
+        self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Each robot's optimum with the collision rows dropped: its clipped task step.
+
+        Args:
+            positions: Robot positions p (the slide joints' qpos). Shape (n, 2) [m].
+            targets: The tasks' targets. Shape (n, 2) [m].
+            alpha: Task gain per robot. Shape (n,).
+
+        Returns:
+            The displacement dq per robot, shape (n, 2) [m], zero where it cannot be trusted,
+            and whether it can, shape (n,) bool: not for a non-finite input, nor for a box that
+            is empty (a robot pushed beyond its joint range makes the QP infeasible, and mink
+            reports that itself).
+        """
+        step = self.task_scale * alpha[:, None] * (targets - positions - self.site_offset)
+        scaled = self.configuration_gain * positions
+        lo = np.maximum(self.lowest_step, self.lower_scaled - scaled)
+        hi = np.minimum(self.step_limit, self.upper_scaled - scaled)
+        trusted = np.isfinite(step).all(axis=1) & (lo <= hi).all(axis=1)
+        step = np.clip(step, lo, hi)
+        step[~trusted] = 0.0
+        return step, trusted
+
+    def binding(
+        self,
+        positions: np.ndarray,
+        step: np.ndarray,
+        first: np.ndarray,
+        second: np.ndarray,
+        radius_sum: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Which pairs' collision rows the displacement does not meet with ROW_SLACK to spare.
+
+        A pair out of range has no row and never binds; touching or overlapping hulls always
+        do (mink's normal flips or is undefined there).
 
         Args:
             positions: Robot positions p. Shape (n, 2) [m].
-            step: The clipped displacement dq per robot. Shape (n, 2) [m].
+            step: Displacement dq per robot. Shape (n, 2) [m].
+            first: First robot of each pair (mink's order: the row's normal points from it to
+                the second). Shape (m,) int.
+            second: Second robot of each pair. Shape (m,) int.
+            radius_sum: Sum of the two hull radii per pair, shape (m,) [m]; None for this
+                step's own pairs.
+
+        Returns:
+            Shape (m,) bool.
         """
-        offset = positions[self.second] - positions[self.first]
+        if radius_sum is None:
+            radius_sum = self.radius_sum
+        offset = positions[second] - positions[first]
         centre_distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
-        near = np.flatnonzero(centre_distance < self.near_centre_distance)
+        binds = np.zeros(len(first), dtype=bool)
+        near = np.flatnonzero(
+            centre_distance < radius_sum + self.detection_distance + self.RANGE_SLACK
+        )
         if not near.size:
-            return True
+            return binds
         centre_distance = centre_distance[near]
-        gap = centre_distance - self.radius_sum[near]
-        # Touching or overlapping hulls: mink's normal flips or is undefined there.
-        if (gap <= 0.0).any():
-            return False
-        relative = step[self.first[near]] - step[self.second[near]]
+        gap = centre_distance - radius_sum[near]
+        relative = step[first[near]] - step[second[near]]
         closing = np.einsum("ij,ij->i", offset[near], relative) / centre_distance
         # gain (gap - min_distance) / dt beyond min_distance, 0 within it.
         room = np.maximum(self.row_scale * (gap - self.min_distance), 0.0)
-        return not (closing > room - self.ROW_SLACK).any()
+        binds[near] = (gap <= 0.0) | (closing > room - self.ROW_SLACK)
+        return binds
 
 
 def _kinematics_separate(

@@ -1,69 +1,57 @@
 """The mink safety layer: one differential-IK step per tick keeps the references collision-free,
 inside the arena and speed-limited.
 
-With :mod:`masnet_mj.safety.closed_form`, the only modules that import mink.
+With :mod:`masnet_mj.safety.closed_form` and :mod:`masnet_mj.safety.ik_problem`, the only
+modules that import mink.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import mink
+import mujoco
 import numpy as np
 import qpsolvers
 
 from masnet_mj.exceptions import MasnetError
 from masnet_mj.safety.base import Reference, ReferenceFilter, hold
-from masnet_mj.safety.closed_form import DAMPING, SeparableStep
-from masnet_mj.safety.tuning import Tuning, derive_tuning
+from masnet_mj.safety.closed_form import SeparableStep
+from masnet_mj.safety.groups import members_by_group, merge_groups, pairs_within
+from masnet_mj.safety.ik_problem import SOLVER, GroupProblems, IkProblem
+from masnet_mj.safety.tuning import derive_tuning
 
-if TYPE_CHECKING:
-    import mujoco
-
-#: The QP solver mink hands its problem to; a dependency of the package.
-SOLVER = "daqp"
-
-
-class _ActivePairs(mink.Limit):
-    """A collision limit with the rows of out-of-range pairs removed.
-
-    mink's CollisionAvoidanceLimit writes one row per candidate pair, with an infinite bound for
-    every pair farther apart than its detection distance (its broadphase has already skipped
-    their narrow phase). With n robots that is n (n - 1) / 2 rows, nearly all inactive, which the
-    dense QP solver would carry through every iteration; only the finite rows reach the QP.
-    (Building a new limit each tick from the pairs in range gives the same rows, but its
-    per-pair set-up in Python costs more than it saves; figures in docs/safety.md.)
-    """
-
-    def __init__(self, limit: mink.CollisionAvoidanceLimit) -> None:
-        self.limit = limit
-
-    def compute_qp_inequalities(
-        self, configuration: mink.Configuration, dt: float
-    ) -> mink.Constraint:
-        G, h = self.limit.compute_qp_inequalities(configuration, dt)
-        assert G is not None and h is not None
-        active = np.isfinite(h)
-        if not active.any():
-            return mink.Constraint()
-        return mink.Constraint(G=G[active], h=h[active])
+#: What a failed solve raises: mink's and the solver's errors, and numpy's on a bad problem.
+SOLVE_ERRORS = (mink.MinkError, qpsolvers.QPError, ValueError, np.linalg.LinAlgError)
 
 
 class MinkSafety(ReferenceFilter):
     """Collision-free, bounded, speed-limited references from one mink IK step per tick.
 
-    One :class:`mink.Configuration` holds the whole scene. Each robot has a
-    :class:`mink.FrameTask` on its ``center`` site (position cost only; the robots have no
-    orientation degree of freedom). The limits are a :class:`mink.ConfigurationLimit` (the
-    slide-joint ranges, which are the arena shrunk by the hull radius), a
-    :class:`mink.VelocityLimit` (``max_speed`` on each slide joint) and a
+    Each robot has a :class:`mink.FrameTask` on its ``center`` site (position cost only; the
+    robots have no orientation degree of freedom). The limits are a
+    :class:`mink.ConfigurationLimit` (the slide-joint ranges, which are the arena shrunk by the
+    hull radius), a :class:`mink.VelocityLimit` (``max_speed`` on each slide joint) and a
     :class:`mink.CollisionAvoidanceLimit` over every robot-robot pair of hulls, which keeps
-    ``min_distance`` between hull surfaces. The QP gives a velocity v over one control period
-    dt; the reference is r = p + v dt with reference velocity v. Where no collision row binds,
-    :class:`~masnet_mj.safety.closed_form.SeparableStep` gives that QP's solution in closed
-    form and the QP is skipped.
+    ``min_distance`` between hull surfaces (see :mod:`~masnet_mj.safety.ik_problem`). The QP
+    gives a velocity v over one control period dt; the reference is r = p + v dt with reference
+    velocity v.
+
+    How the QP is solved:
+
+    - Whole scene (``grouped=False``, the reference): one :class:`mink.Configuration` holds the
+      scene and one QP all robots. Where no collision row binds,
+      :class:`~masnet_mj.safety.closed_form.SeparableStep` gives its solution in closed form
+      and the QP is skipped. On any solver failure every robot holds its position.
+    - Grouped (``grouped=True``): every robot first takes its own closed-form step; robots
+      joined by a collision row that this does not meet are merged into groups, and each group
+      is solved by mink with the same tasks and limits over a scene of just its robots, until
+      no row between two groups binds (:mod:`~masnet_mj.safety.groups` says why that is the
+      whole-scene QP's optimum). Only pairs within reach (a cKDTree query) are looked at, so
+      the cost grows with the robots and the groups, not with their square. A solver failure
+      holds only the robots of the group that failed (its neighbours are then checked against
+      a robot at rest, and join the group, held too, if a row with it binds).
 
     The limits' gains are derived from the PD law that tracks the reference, so that the layer
     needs no further keys: see :func:`~masnet_mj.safety.tuning.derive_tuning`.
@@ -80,8 +68,11 @@ class MinkSafety(ReferenceFilter):
         kp: PD proportional gain of eq. 8 [1/s^2].
         kd: PD derivative gain of eq. 8 [1/s]; must be positive, since the PD law follows the
             reference velocity through it.
-        fast_path: Try the closed-form step before the QP (same result; off only to measure or
-            test the full solve).
+        fast_path: Try the closed-form step before the whole-scene QP (same result; off only to
+            measure or test the full solve). Ignored when grouped.
+        grouped: Solve per group of interacting robots; a scene the closed form does not apply
+            to (see :meth:`SeparableStep.build`), or whose robots are not copies of
+            models/robot.xml, always takes the whole-scene QP.
 
     Raises:
         MasnetError: If the QP solver is not installed or kd is not positive.
@@ -101,6 +92,7 @@ class MinkSafety(ReferenceFilter):
         kp: float,
         kd: float,
         fast_path: bool = True,
+        grouped: bool = False,
     ) -> None:
         if SOLVER not in qpsolvers.available_solvers:
             raise MasnetError(
@@ -113,36 +105,47 @@ class MinkSafety(ReferenceFilter):
         )
         self.qpos_adr = np.asarray(qpos_adr)
         self.dof_adr = np.asarray(dof_adr)
-        self.configuration = mink.Configuration(model)
-        self._q = self.configuration.data.qpos.copy()
-        self._site_ids = [model.site(name).id for name in sites]
-        self.tasks = [
-            mink.FrameTask(name, "site", position_cost=1.0, orientation_cost=0.0) for name in sites
-        ]
-        limits = _limits(model, self.dof_adr, hull_geoms, self.tuning)
-        self.limits: list[mink.Limit] = [limits[0], limits[1]]
-        if limits[2] is not None:
-            self.limits.append(_ActivePairs(limits[2]))
-
-        #: Whether :meth:`filter` tries the closed form before the QP; a scene it does not apply
-        #: to (see :meth:`SeparableStep.build`) always takes the QP.
+        #: The whole-scene problem.
+        self.scene = IkProblem(model, self.qpos_adr, self.dof_adr, sites, hull_geoms, self.tuning)
+        #: Whether :meth:`filter` tries the closed form before the whole-scene QP.
         self.fast_path = fast_path
-        self.configuration.update(self._q)
+        self.scene.configuration.update(self.scene.q)
         self._separable = SeparableStep.build(
             model,
-            self.configuration.data,
+            self.scene.configuration.data,
             qpos_adr=self.qpos_adr,
             dof_adr=self.dof_adr,
-            site_ids=self._site_ids,
+            site_ids=self.scene.site_ids,
             hull_geoms=hull_geoms,
-            tasks=self.tasks,
-            limits=limits,
+            tasks=self.scene.tasks,
+            limits=self.scene.built_limits,
             tuning=self.tuning,
         )
-        #: Ticks solved by the closed form, and by mink's QP (the fast path's checks failed or
-        #: it is off), since construction.
+        self._hull_radius = model.geom_size[np.asarray(hull_geoms, dtype=int), 0].copy()
+        self._groups = self._group_problems(model) if self._separable is not None else None
+        #: Whether :meth:`filter` solves per group (possible only where the closed form is).
+        self.grouped = grouped and self._groups is not None
+        #: Ticks solved by the closed form alone, and ticks that needed mink's QP (whole scene,
+        #: or at least one group), since construction; group QPs solved, and the largest group.
         self.fast_solves = 0
         self.qp_solves = 0
+        self.group_solves = 0
+        self.largest_group = 0
+
+    @property
+    def configuration(self) -> mink.Configuration:
+        """The whole scene's configuration."""
+        return self.scene.configuration
+
+    @property
+    def tasks(self) -> list[mink.FrameTask]:
+        """The whole scene's tasks, in robot order."""
+        return self.scene.tasks
+
+    @property
+    def limits(self) -> list[mink.Limit]:
+        """The whole scene's limits, as handed to the QP."""
+        return self.scene.limits
 
     @property
     def dt(self) -> float:
@@ -167,7 +170,8 @@ class MinkSafety(ReferenceFilter):
     def filter(
         self, positions: np.ndarray, velocities: np.ndarray, targets: np.ndarray, gains: np.ndarray
     ) -> Reference:
-        """One IK step; on any solver failure every robot holds its position this tick.
+        """One IK step; on a solver failure the robots of the failed problem hold their
+        positions this tick (every robot, for the whole-scene QP).
 
         Args:
             positions: Robot positions p. Shape (n, 2) [m].
@@ -176,6 +180,15 @@ class MinkSafety(ReferenceFilter):
             gains: The policy's factor on kp per robot. Shape (n,).
         """
         started = time.perf_counter()
+        if self.grouped:
+            v, held = self._solve_grouped(positions, targets, self.approach_fraction(gains))
+            v[held] = 0.0
+            return Reference(
+                positions=positions + v * self.dt,
+                velocities=v,
+                failed=bool(held.any()),
+                solve_ms=_ms_since(started),
+            )
         if self.fast_path and self._separable is not None:
             fast = self._separable.solve(positions, targets, self.approach_fraction(gains))
             if fast is not None:
@@ -188,8 +201,8 @@ class MinkSafety(ReferenceFilter):
                 )
         self.qp_solves += 1
         try:
-            v = self._solve(positions, targets, gains)
-        except (mink.MinkError, qpsolvers.QPError, ValueError, np.linalg.LinAlgError):
+            v = self.scene.solve(positions, targets, self.approach_fraction(gains))
+        except SOLVE_ERRORS:
             return hold(positions, _ms_since(started))
         if not np.all(np.isfinite(v)):
             return hold(positions, _ms_since(started))
@@ -200,53 +213,80 @@ class MinkSafety(ReferenceFilter):
             solve_ms=_ms_since(started),
         )
 
-    def _solve(self, positions: np.ndarray, targets: np.ndarray, gains: np.ndarray) -> np.ndarray:
-        """The solved velocity per robot. Shape (n, 2) [m/s]."""
-        configuration = self.configuration
-        self._q[self.qpos_adr] = positions
-        configuration.update(self._q)
-        site_z = configuration.data.site_xpos[self._site_ids, 2]
-        for task, target, z, alpha in zip(
-            self.tasks, targets, site_z, self.approach_fraction(gains), strict=True
+    def _solve_grouped(
+        self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity per robot, shape (n, 2) [m/s], and which robots' groups failed, shape (n,)
+        bool; see the class docstring."""
+        separable, n = self._separable, len(positions)
+        assert separable is not None
+        step, trusted = separable.steps(positions, targets, alpha)
+        v = step / self.dt
+        pairs = pairs_within(positions, self._reach)
+        first, second = pairs[:, 0], pairs[:, 1]
+        radius_sum = self._hull_radius[first] + self._hull_radius[second]
+        labels = np.arange(n)
+        held = np.zeros(n, dtype=bool)
+        # A robot whose closed form cannot be trusted is solved by mink, which reports why.
+        pending = np.flatnonzero(~trusted)
+        solves = self.group_solves
+        while True:
+            cross = np.flatnonzero(labels[first] != labels[second])
+            binds = separable.binding(
+                positions, step, first[cross], second[cross], radius_sum[cross]
+            )
+            joined = pairs[cross[binds]]
+            if not len(joined) and not len(pending):
+                break
+            labels = merge_groups(labels, joined)
+            groups = np.unique(labels[np.concatenate([joined.ravel(), pending])])
+            pending = pending[:0]
+            for members in members_by_group(labels, groups):
+                v[members], held[members] = self._solve_group(members, positions, targets, alpha)
+                step[members] = np.where(held[members, None], 0.0, v[members] * self.dt)
+        if solves == self.group_solves:
+            self.fast_solves += 1
+        else:
+            self.qp_solves += 1
+        return v, held
+
+    def _solve_group(
+        self, members: np.ndarray, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
+    ) -> tuple[np.ndarray, bool]:
+        """One group's velocity, shape (k, 2) [m/s] (zero if failed), and whether it failed."""
+        assert self._groups is not None
+        self.group_solves += 1
+        self.largest_group = max(self.largest_group, len(members))
+        try:
+            v = self._groups.solve(members, positions, targets, alpha)
+        except SOLVE_ERRORS:
+            return np.zeros((len(members), 2)), True
+        if not np.all(np.isfinite(v)):
+            return np.zeros((len(members), 2)), True
+        return v, False
+
+    def _group_problems(self, model: mujoco.MjModel) -> GroupProblems | None:
+        """Problems per group, if the robots are copies of models/robot.xml (one hull radius,
+        the centre site at the joints' position); else None."""
+        sub_model = GroupProblems(np.zeros((0, 2)), np.zeros((0, 2)), self.tuning).problem(1)
+        sub_model_hull = sub_model.configuration.model.geom("robot_00/hull")
+        separable = self._separable
+        assert separable is not None
+        if not (
+            np.all(self._hull_radius == sub_model_hull.size[0])
+            and np.all(separable.site_offset == 0.0)
         ):
-            task.set_target(mink.SE3.from_translation(np.array([target[0], target[1], z])))
-            task.gain = float(alpha)
-        v = mink.solve_ik(
-            configuration, self.tasks, self.dt, SOLVER, damping=DAMPING, limits=self.limits
+            return None
+        configuration_limit = self.scene.built_limits[0]
+        # The largest centre distance of a pair in range [m].
+        self._reach = float(
+            2 * self._hull_radius.max() + self.tuning.detection_distance + SeparableStep.RANGE_SLACK
         )
-        return v[self.dof_adr]
-
-
-def _limits(
-    model: mujoco.MjModel, dof_adr: np.ndarray, hull_geoms: np.ndarray, tuning: Tuning
-) -> tuple[mink.ConfigurationLimit, mink.VelocityLimit, mink.CollisionAvoidanceLimit | None]:
-    """The QP's joint-range, speed and (for two robots or more) collision limits.
-
-    Walls: mink drops every collision pair with a body welded to the world (the walls are
-    worldbody geoms), so walls are not collision pairs here. They are kept by the slide-joint
-    ranges, which are the arena shrunk by the hull radius: ConfigurationLimit keeps the
-    reference inside them, and MuJoCo's joint limits keep the robots there.
-
-    Args:
-        model: The compiled scene.
-        dof_adr: qvel addresses of (slide_x, slide_y) per robot. Shape (n, 2) int.
-        hull_geoms: Collision geom id of each robot's hull. Shape (n,) int.
-        tuning: The gains, ``max_speed`` and ``min_distance``.
-    """
-    joint_names = [model.joint(int(j)).name for j in model.dof_jntid[dof_adr.ravel()]]
-    configuration_limit = mink.ConfigurationLimit(model, gain=tuning.configuration_gain)
-    velocity_limit = mink.VelocityLimit(model, dict.fromkeys(joint_names, tuning.max_speed))
-    if len(dof_adr) < 2:
-        return configuration_limit, velocity_limit, None
-    hulls = [int(g) for g in hull_geoms]
-    collision_limit = mink.CollisionAvoidanceLimit(
-        model,
-        [(hulls, hulls)],
-        gain=tuning.collision_gain,
-        minimum_distance_from_collisions=tuning.min_distance,
-        collision_detection_distance=tuning.detection_distance,
-    )
-    return configuration_limit, velocity_limit, collision_limit
+        return GroupProblems(
+            configuration_limit.lower[self.qpos_adr],
+            configuration_limit.upper[self.qpos_adr],
+            self.tuning,
+        )
 
 
 def _ms_since(started: float) -> float:

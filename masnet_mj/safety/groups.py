@@ -1,0 +1,72 @@
+"""Which robots interact in the safety QP this tick: pairs within reach, and groups of robots
+joined by the collision rows that bind.
+
+Plain numpy and scipy: neither mujoco nor mink is imported here.
+
+Why groups may be solved apart (the argument of
+:class:`~masnet_mj.safety.closed_form.SeparableStep`, one level up): split the robots into
+groups and drop every collision row between two groups. What is left is one QP per group, each
+over its own dofs, and the sum of their optima is the optimum of that relaxation. If it also
+meets every dropped row, it is feasible for the whole-scene QP and optimal for a relaxation of
+it, hence the whole-scene QP's unique optimum (the objective is strictly convex). Otherwise the
+groups of a dropped row that does not hold are merged and solved again; groups only grow, along
+pairs within reach, so this ends, at worst with the connected groups of pairs within reach.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+
+def pairs_within(positions: np.ndarray, reach: float) -> np.ndarray:
+    """Index pairs (i < j) of robots whose centres are at most ``reach`` apart.
+
+    Args:
+        positions: Robot positions. Shape (n, 2) [m].
+        reach: Centre distance [m].
+
+    Returns:
+        Pairs sorted by (i, j). Shape (m, 2) int.
+    """
+    if len(positions) < 2:
+        return np.zeros((0, 2), dtype=np.intp)
+    pairs = cKDTree(positions).query_pairs(reach, output_type="ndarray").astype(np.intp)
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return pairs[order].reshape(-1, 2)
+
+
+def merge_groups(labels: np.ndarray, joined: np.ndarray) -> np.ndarray:
+    """The groups after merging the two groups of every joined pair.
+
+    Args:
+        labels: Group label per robot, in [0, n). Shape (n,) int.
+        joined: Robot index pairs whose groups merge. Shape (m, 2) int.
+
+    Returns:
+        New labels, one per connected set of old groups, numbered in order of each set's
+        smallest old label. Shape (n,) int.
+    """
+    n = len(labels)
+    if not len(joined):
+        return labels
+    a, b = labels[joined[:, 0]], labels[joined[:, 1]]
+    graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+    _, component = connected_components(graph, directed=False)
+    return component[labels]
+
+
+def members_by_group(labels: np.ndarray, groups: np.ndarray) -> list[np.ndarray]:
+    """The robots of each of ``groups``, each sorted by index.
+
+    Args:
+        labels: Group label per robot. Shape (n,) int.
+        groups: The labels asked for. Shape (g,) int.
+    """
+    order = np.argsort(labels, kind="stable")
+    sorted_labels = labels[order]
+    start = np.searchsorted(sorted_labels, groups, side="left")
+    stop = np.searchsorted(sorted_labels, groups, side="right")
+    return [order[i:j] for i, j in zip(start, stop, strict=True)]

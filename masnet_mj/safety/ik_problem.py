@@ -1,0 +1,195 @@
+"""mink's IK problem over a set of robots: one FrameTask per robot, the joint-range, speed and
+collision limits, solved for one control period.
+
+The whole-scene QP of :class:`~masnet_mj.safety.mink_layer.MinkSafety` is one
+:class:`IkProblem` over the scene's model; each group of robots solved apart is one over a
+scene of that many robots (:class:`GroupProblems`), with the same tasks and limits.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mink
+import mujoco
+import numpy as np
+
+from masnet_mj.naming import robot_prefix
+from masnet_mj.safety.closed_form import DAMPING
+from masnet_mj.safety.tuning import Tuning
+from masnet_mj.world import World
+
+#: The QP solver mink hands its problem to; a dependency of the package.
+SOLVER = "daqp"
+
+
+class ActivePairs(mink.Limit):
+    """A collision limit with the rows of out-of-range pairs removed.
+
+    mink's CollisionAvoidanceLimit writes one row per candidate pair, with an infinite bound for
+    every pair farther apart than its detection distance (its broadphase has already skipped
+    their narrow phase). With n robots that is n (n - 1) / 2 rows, nearly all inactive, which the
+    dense QP solver would carry through every iteration; only the finite rows reach the QP.
+    (Building a new limit each tick from the pairs in range gives the same rows, but its
+    per-pair set-up in Python costs more than it saves; figures in docs/safety.md.)
+    """
+
+    def __init__(self, limit: mink.CollisionAvoidanceLimit) -> None:
+        self.limit = limit
+
+    def compute_qp_inequalities(
+        self, configuration: mink.Configuration, dt: float
+    ) -> mink.Constraint:
+        G, h = self.limit.compute_qp_inequalities(configuration, dt)
+        assert G is not None and h is not None
+        active = np.isfinite(h)
+        if not active.any():
+            return mink.Constraint()
+        return mink.Constraint(G=G[active], h=h[active])
+
+
+def make_limits(
+    model: mujoco.MjModel, dof_adr: np.ndarray, hull_geoms: np.ndarray, tuning: Tuning
+) -> tuple[mink.ConfigurationLimit, mink.VelocityLimit, mink.CollisionAvoidanceLimit | None]:
+    """The QP's joint-range, speed and (for two robots or more) collision limits.
+
+    Walls: mink drops every collision pair with a body welded to the world (the walls are
+    worldbody geoms), so walls are not collision pairs here. They are kept by the slide-joint
+    ranges, which are the arena shrunk by the hull radius: ConfigurationLimit keeps the
+    reference inside them, and MuJoCo's joint limits keep the robots there.
+
+    Args:
+        model: The compiled scene.
+        dof_adr: qvel addresses of (slide_x, slide_y) per robot. Shape (n, 2) int.
+        hull_geoms: Collision geom id of each robot's hull. Shape (n,) int.
+        tuning: The gains, ``max_speed`` and ``min_distance``.
+    """
+    joint_names = [model.joint(int(j)).name for j in model.dof_jntid[dof_adr.ravel()]]
+    configuration_limit = mink.ConfigurationLimit(model, gain=tuning.configuration_gain)
+    velocity_limit = mink.VelocityLimit(model, dict.fromkeys(joint_names, tuning.max_speed))
+    if len(dof_adr) < 2:
+        return configuration_limit, velocity_limit, None
+    hulls = [int(g) for g in hull_geoms]
+    collision_limit = mink.CollisionAvoidanceLimit(
+        model,
+        [(hulls, hulls)],
+        gain=tuning.collision_gain,
+        minimum_distance_from_collisions=tuning.min_distance,
+        collision_detection_distance=tuning.detection_distance,
+    )
+    return configuration_limit, velocity_limit, collision_limit
+
+
+class IkProblem:
+    """mink's differential-IK problem over the robots of one model.
+
+    Args:
+        model: The compiled scene.
+        qpos_adr: qpos addresses of (slide_x, slide_y) per robot. Shape (n, 2) int.
+        dof_adr: Their qvel addresses. Shape (n, 2) int.
+        sites: Name of each robot's centre site, in robot order.
+        hull_geoms: Collision geom id of each robot's hull. Shape (n,) int.
+        tuning: The limits' gains.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        qpos_adr: np.ndarray,
+        dof_adr: np.ndarray,
+        sites: Sequence[str],
+        hull_geoms: np.ndarray,
+        tuning: Tuning,
+    ) -> None:
+        self.qpos_adr = np.asarray(qpos_adr)
+        self.dof_adr = np.asarray(dof_adr)
+        self.dt = tuning.dt
+        self.configuration = mink.Configuration(model)
+        self.q = self.configuration.data.qpos.copy()
+        self.site_ids = [model.site(name).id for name in sites]
+        self.tasks = [
+            mink.FrameTask(name, "site", position_cost=1.0, orientation_cost=0.0) for name in sites
+        ]
+        #: The ConfigurationLimit, VelocityLimit and CollisionAvoidanceLimit (None for one
+        #: robot) as mink builds them.
+        self.built_limits = make_limits(model, self.dof_adr, hull_geoms, tuning)
+        configuration_limit, velocity_limit, collision_limit = self.built_limits
+        self.limits: list[mink.Limit] = [configuration_limit, velocity_limit]
+        if collision_limit is not None:
+            self.limits.append(ActivePairs(collision_limit))
+
+    def solve(self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+        """The solved velocity per robot. Shape (n, 2) [m/s].
+
+        Args:
+            positions: Robot positions p. Shape (n, 2) [m].
+            targets: The tasks' targets. Shape (n, 2) [m].
+            alpha: Task gain per robot. Shape (n,).
+
+        Raises:
+            Whatever mink or the solver raise (see :meth:`MinkSafety.filter`).
+        """
+        configuration = self.configuration
+        self.q[self.qpos_adr] = positions
+        configuration.update(self.q)
+        site_z = configuration.data.site_xpos[self.site_ids, 2]
+        for task, target, z, gain in zip(self.tasks, targets, site_z, alpha, strict=True):
+            task.set_target(mink.SE3.from_translation(np.array([target[0], target[1], z])))
+            task.gain = float(gain)
+        v = mink.solve_ik(
+            configuration, self.tasks, self.dt, SOLVER, damping=DAMPING, limits=self.limits
+        )
+        return v[self.dof_adr]
+
+
+class GroupProblems:
+    """One :class:`IkProblem` per group size, over a scene of that many robots, built on first
+    use and reused for every group of that size.
+
+    A group's robots take the scene's first k robot slots; their joint ranges are copied from
+    the whole scene's ConfigurationLimit at each solve, so the group's limits are the whole
+    scene's limits restricted to its robots. The hulls and centre sites of the group scenes are
+    models/robot.xml's, which :meth:`MinkSafety.__init__` checks against the whole scene.
+
+    Args:
+        lower: The whole scene's lower joint range ends per robot. Shape (n, 2) [m].
+        upper: Its upper ends. Shape (n, 2) [m].
+        tuning: The limits' gains.
+    """
+
+    def __init__(self, lower: np.ndarray, upper: np.ndarray, tuning: Tuning) -> None:
+        self.lower = lower
+        self.upper = upper
+        self.tuning = tuning
+        self.problems: dict[int, IkProblem] = {}
+
+    def problem(self, size: int) -> IkProblem:
+        """The problem over ``size`` robots."""
+        if size not in self.problems:
+            world = World.build(np.full((size, 2), 0.5), np.zeros((0, 2)))
+            self.problems[size] = IkProblem(
+                world.model,
+                world.qpos_adr,
+                world.dof_adr,
+                [f"{robot_prefix(i)}center" for i in range(size)],
+                world.hull_geom_ids,
+                self.tuning,
+            )
+        return self.problems[size]
+
+    def solve(
+        self, members: np.ndarray, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
+    ) -> np.ndarray:
+        """The velocity of the group's robots, solved apart. Shape (k, 2) [m/s].
+
+        Args:
+            members: The group's robot indices. Shape (k,) int.
+            positions: Every robot's position. Shape (n, 2) [m].
+            targets: Every robot's target. Shape (n, 2) [m].
+            alpha: Every robot's task gain. Shape (n,).
+        """
+        problem = self.problem(len(members))
+        configuration_limit = problem.built_limits[0]
+        configuration_limit.lower[problem.qpos_adr] = self.lower[members]
+        configuration_limit.upper[problem.qpos_adr] = self.upper[members]
+        return problem.solve(positions[members], targets[members], alpha[members])

@@ -1,0 +1,173 @@
+"""Groups solved apart give the whole-scene QP's references: on random packed configurations at
+12 and 50 robots and at every tick of a real run; a failed group holds only its own robots."""
+
+from __future__ import annotations
+
+from itertools import combinations
+from typing import Any
+
+import mink
+import numpy as np
+import pytest
+from safety_cases import SCENARIOS, SEED, mink_scenario, mink_world
+from test_safety_closed_form import random_layout
+
+from masnet_mj import safety
+from masnet_mj.naming import robot_prefix
+from masnet_mj.safety import MinkSafety
+from masnet_mj.safety.groups import members_by_group, merge_groups, pairs_within
+from masnet_mj.scenario import load_scenario
+from masnet_mj.simulation import Simulation
+
+# --------------------------------------------------------------------------------------------
+# Pairs and groups.
+
+
+def test_pairs_within_are_the_brute_force_pairs() -> None:
+    points = np.random.default_rng(3).uniform(0.0, 1.0, (200, 2))
+    expected = [
+        (i, j)
+        for i, j in combinations(range(200), 2)
+        if np.linalg.norm(points[i] - points[j]) <= 0.1
+    ]
+    np.testing.assert_array_equal(pairs_within(points, 0.1), np.array(expected).reshape(-1, 2))
+
+
+def test_merging_joins_groups_transitively() -> None:
+    labels = np.array([0, 1, 2, 3, 4, 5])
+    merged = merge_groups(labels, np.array([[0, 3], [3, 5], [1, 2]]))
+    groups = members_by_group(merged, np.unique(merged))
+    assert sorted(g.tolist() for g in groups) == [[0, 3, 5], [1, 2], [4]]
+
+
+# --------------------------------------------------------------------------------------------
+# The grouped layer is the whole-scene QP.
+
+
+def layers(positions: np.ndarray) -> tuple[MinkSafety, MinkSafety]:
+    """The grouped layer and the whole-scene QP (no fast path) over robots at ``positions``."""
+    world = mink_world(mink_scenario(positions.tolist()))
+    n = len(positions)
+    built = [
+        MinkSafety(
+            world.model,
+            world.qpos_adr,
+            world.dof_adr,
+            [f"{robot_prefix(i)}center" for i in range(n)],
+            world.hull_geom_ids,
+            control_period=0.02,
+            max_speed=0.1,
+            min_distance=0.005,
+            kp=8.0,
+            kd=5.0,
+            fast_path=False,
+            grouped=grouped,
+        )
+        for grouped in (True, False)
+    ]
+    assert built[0].grouped and not built[1].grouped
+    return built[0], built[1]
+
+
+@pytest.mark.parametrize(("n", "box"), [(12, 0.2), (50, 0.5)])
+def test_grouped_references_equal_the_whole_scene_qp(n: int, box: float) -> None:
+    rng = np.random.default_rng([SEED, n])
+    grouped_ticks = 0
+    for _ in range(6):
+        p = random_layout(rng, n, box, 0.005)
+        grouped, whole = layers(p)
+        for crossing in (True, False):
+            targets = p[rng.permutation(n)] if crossing else p + rng.normal(0.0, 0.003, p.shape)
+            gains = rng.choice([1.0, 0.8, 0.3], n)
+            a = grouped.filter(p, np.zeros_like(p), targets, gains)
+            b = whole.filter(p, np.zeros_like(p), targets, gains)
+            assert a.failed == b.failed == False  # noqa: E712
+            np.testing.assert_allclose(a.velocities, b.velocities, rtol=0.0, atol=1e-6)
+            np.testing.assert_allclose(a.positions, b.positions, rtol=0.0, atol=1e-6 * whole.dt)
+        grouped_ticks += grouped.qp_solves
+    assert grouped_ticks > 0  # rows bound: groups were solved by mink, not only the closed form
+
+
+@pytest.mark.parametrize(
+    ("n", "box"), [(12, "[[0.0, 0.0], [0.2, 0.2]]"), (50, "[[0, 0], [0.5, 0.5]]")]
+)
+def test_every_grouped_reference_of_a_run_is_the_whole_scenes(n: int, box: str) -> None:
+    scenario = load_scenario(
+        SCENARIOS / "paper-static-consensus.toml",
+        [f"robots.count={n}", f"robots.start_box={box}"],
+        duration=3.0 if n == 12 else 1.0,
+    )
+    sim = Simulation(scenario)
+    layer = sim.safety
+    assert isinstance(layer, MinkSafety)
+    layer.grouped = True
+    check = MinkSafety(
+        sim.world.model,
+        sim.world.qpos_adr,
+        sim.world.dof_adr,
+        [f"{robot_prefix(i)}center" for i in range(n)],
+        sim.world.hull_geom_ids,
+        control_period=layer.dt,
+        max_speed=layer.tuning.max_speed,
+        min_distance=layer.tuning.min_distance,
+        kp=layer.tuning.kp,
+        kd=layer.tuning.kd,
+        fast_path=False,
+    )
+    differences: list[float] = []
+
+    def compare(state: Any) -> None:
+        if state.final:
+            return
+        whole = check.filter(
+            state.positions, state.velocities, state.targets.positions, state.targets.gains
+        )
+        assert whole.failed == state.reference.failed
+        differences.append(float(np.max(np.abs(whole.velocities - state.reference.velocities))))
+
+    result = sim.run(observers=[compare])
+    assert len(differences) == scenario.n_ticks
+    assert max(differences) <= 1e-6
+    assert layer.group_solves > 0
+    assert result.extra["robot_contacts"] == 0
+
+
+# --------------------------------------------------------------------------------------------
+# Failures.
+
+
+def test_a_failed_group_holds_only_its_robots(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Robots 0 and 1 head for each other (a binding row: a group); robot 2 is far away.
+    p = np.array([[0.40, 0.5], [0.46, 0.5], [0.85, 0.85]])
+    grouped, _ = layers(p)
+
+    def fail(*args: Any, **kwargs: Any) -> np.ndarray:
+        raise mink.NoSolutionFound("daqp")
+
+    monkeypatch.setattr(mink, "solve_ik", fail)
+    targets = np.array([[0.46, 0.5], [0.40, 0.5], [0.86, 0.84]])
+    ref = grouped.filter(p, np.zeros_like(p), targets, np.ones(3))
+    assert ref.failed
+    np.testing.assert_array_equal(ref.velocities[:2], np.zeros((2, 2)))
+    np.testing.assert_array_equal(ref.positions[:2], p[:2])
+    assert np.all(ref.velocities[2] != 0.0)  # the far robot takes its closed-form step
+    assert grouped.group_solves == 1
+
+
+def test_a_scene_of_other_robots_is_not_grouped() -> None:
+    world = mink_world(mink_scenario([[0.3, 0.3], [0.6, 0.6]]))
+    world.model.geom_size[world.hull_geom_ids, 0] = 0.03  # not models/robot.xml's hull
+    layer = safety.MinkSafety(
+        world.model,
+        world.qpos_adr,
+        world.dof_adr,
+        [f"{robot_prefix(i)}center" for i in range(2)],
+        world.hull_geom_ids,
+        control_period=0.02,
+        max_speed=0.1,
+        min_distance=0.005,
+        kp=8.0,
+        kd=5.0,
+        grouped=True,
+    )
+    assert not layer.grouped
