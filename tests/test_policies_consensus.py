@@ -78,3 +78,60 @@ def test_equal_workloads_mean_pure_cvt():
     adj = np.ones((5, 5), dtype=bool)
     t = consensus_targets(robots, robots + 0.01, masses, adj, np.random.default_rng(0), 0.3)
     assert np.all(t.modes == MODE_CVT)
+
+
+def test_settle_tolerance_zeroes_small_relative_gaps_only():
+    own = np.array([0.1, 0.1, 0.0])
+    busiest = np.array([0.105, 0.2, 0.3])
+    # Gaps 5 %, 100 % and an idle robot (ratio taken as 1): only the first is settled.
+    np.testing.assert_allclose(encroach_threshold(own, busiest, 0.1), [0.0, 1.0, 1.0])
+    np.testing.assert_allclose(encroach_threshold(own, busiest, 0.0), [0.05, 1.0, 1.0], rtol=1e-12)
+
+
+def _consensus_policy(**policy):
+    from masnet_mj.policies.consensus import ConsensusPolicy
+    from masnet_mj.scenario import PolicyConfig, Scenario
+
+    return ConsensusPolicy(Scenario(policy=PolicyConfig(algorithm="consensus", **policy)))
+
+
+def _observation(seed):
+    from masnet_mj.partition import Partition
+    from masnet_mj.policies import Observation
+
+    rng = np.random.default_rng(seed)
+    robots = rng.uniform(0.1, 0.9, (12, 2))
+    part = Partition(np.zeros(0, int), rng.uniform(0.01, 0.1, 12), robots + 0.01)
+    return Observation(robots, np.zeros((12, 2)), part, np.zeros((0, 2)))
+
+
+def test_decision_period_keeps_modes_and_leaders_between_decisions():
+    policy = _consensus_policy(decision_period=0.1)  # 5 ticks at 50 Hz
+    rng = np.random.default_rng(0)
+    decisions = [policy.decide(_observation(tick), rng).targets for tick in range(10)]
+    for tick in range(1, 5):
+        np.testing.assert_array_equal(decisions[tick].modes, decisions[0].modes)
+        np.testing.assert_array_equal(decisions[tick].leaders, decisions[0].leaders)
+    # One draw per robot per tick whatever the period: the stream is where 10 ticks leave it.
+    reference = np.random.default_rng(0)
+    reference.uniform(size=12 * 10)
+    assert rng.uniform() == reference.uniform()
+
+
+def test_default_keys_decide_as_the_paper_rule():
+    policy = _consensus_policy()
+    obs = _observation(3)
+    from masnet_mj.voronoi import bounded_voronoi
+
+    adj = adjacency(12, policy.eternal_links, bounded_voronoi(obs.positions, 1.0).neighbours)
+    expected = consensus_targets(
+        obs.positions,
+        obs.partition.centroids,
+        obs.partition.masses,
+        adj,
+        np.random.default_rng(5),
+        0.8,
+    )
+    got = policy.decide(obs, np.random.default_rng(5)).targets
+    for a, b in zip(got, expected, strict=True):
+        np.testing.assert_array_equal(a, b)

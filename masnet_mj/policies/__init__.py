@@ -8,12 +8,14 @@ from masnet_mj.policies.base import NO_LINKS, Decision, Observation, Policy
 from masnet_mj.policies.consensus import ConsensusPolicy
 from masnet_mj.policies.cvt import CvtPolicy
 from masnet_mj.policies.cvt_exact import ExactCvtPolicy
+from masnet_mj.policies.power_equitable import PowerEquitablePolicy
 from masnet_mj.policies.registry import make_policy, policy_class, policy_names, register_policy
 from masnet_mj.policies.targets import MODE_CVT, MODE_ENCROACH, Targets, cvt_targets
 
 register_policy("cvt", CvtPolicy)
 register_policy("consensus", ConsensusPolicy)
 register_policy("cvt-exact", ExactCvtPolicy)
+register_policy("power-equitable", PowerEquitablePolicy)
 
 __all__ = [
     "MODE_CVT",
@@ -25,6 +27,7 @@ __all__ = [
     "ExactCvtPolicy",
     "Observation",
     "Policy",
+    "PowerEquitablePolicy",
     "Targets",
     "cvt_targets",
     "make_policy",

@@ -3,6 +3,16 @@
 The neighbours of robot i are the eternal links (a Barabási–Albert graph grown once, or the
 complete graph) and this tick's temporary links (robots whose exact Voronoi cells share a
 boundary inside the arena).
+
+Two opt-in keys let the consensus settle, as the paper says it does once the workloads are
+averaged ("terminated or suppressed"); both default to the paper's rule. ``policy.settle_tolerance``
+sets rho_0 = 0 when the relative gap |M_m - M_i| / M_i is below it; ``policy.decision_period``
+makes the choice of mode and leader once per period, robots tracking their chosen target (own
+centroid or the leader's position, both as they move) in between; ``policy.target_smoothing``
+tracks a gain-weighted moving average of the targets (:mod:`~masnet_mj.policies.smoothing`),
+which keeps the rule's mean force and averages out its tick-to-tick switching. One rho is
+drawn per robot per tick whatever the settings, so the random stream does not depend on them.
+See ``docs/consensus.md`` for what each setting measures.
 """
 
 from __future__ import annotations
@@ -13,6 +23,7 @@ import numpy as np
 
 from masnet_mj import graph
 from masnet_mj.policies.base import Decision, Observation, Policy
+from masnet_mj.policies.smoothing import TargetSmoother
 from masnet_mj.policies.targets import MODE_CVT, MODE_ENCROACH, Targets
 from masnet_mj.voronoi import bounded_voronoi
 
@@ -34,28 +45,64 @@ class ConsensusPolicy(Policy):
         self.eternal_links = graph.eternal_links(
             self.n, p.graph, p.ba_edges, scenario.resolved_seed(p.graph_seed)
         )
+        self.settle_tolerance = p.settle_tolerance
+        # Control ticks per decision (the scenario checks the period is a whole number of them).
+        self.ticks_per_decision = max(1, round(p.decision_period * scenario.control.rate))
+        self.smoother = TargetSmoother(p.target_smoothing, 1.0 / scenario.control.rate)
+        self._run_rng: np.random.Generator | None = None
+        self._tick = 0
+        self._last: Targets | None = None
 
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
         positions = observation.positions
         diagram = bounded_voronoi(positions, self.arena_size)
-        adjacency = graph.adjacency(self.n, self.eternal_links, diagram.neighbours)
-        targets = consensus_targets(
-            positions,
-            observation.partition.centroids,
-            observation.partition.masses,
-            adjacency,
-            rng,
-            self.encroach_gain,
-        )
+        centroids = observation.partition.centroids
+        self._count_tick(rng)
+        if self._last is None or self._tick % self.ticks_per_decision == 0:
+            adjacency = graph.adjacency(self.n, self.eternal_links, diagram.neighbours)
+            targets = consensus_targets(
+                positions,
+                centroids,
+                observation.partition.masses,
+                adjacency,
+                rng,
+                self.encroach_gain,
+                self.settle_tolerance,
+            )
+            self._last = targets
+        else:
+            rng.uniform(size=self.n)  # the tick's draws, unused: the stream stays the same
+            targets = _keep_choice(self._last, positions, centroids)
+        targets = self.smoother.smooth(targets)
         return Decision(targets, temporary_links=diagram.neighbours, cells=diagram.cells)
 
+    def _count_tick(self, rng: np.random.Generator) -> None:
+        # Each run hands the policy a fresh random stream: a new stream starts a new run, so
+        # two runs of one Simulation decide alike.
+        if rng is not self._run_rng:
+            self._run_rng, self._tick, self._last = rng, 0, None
+            self.smoother.reset()
+        else:
+            self._tick += 1
 
-def encroach_threshold(own: np.ndarray, busiest: np.ndarray) -> np.ndarray:
-    """rho_0 = |M_m - M_i| / M_i (eq. 9), clamped to [0, 1].
+
+def _keep_choice(last: Targets, robots: np.ndarray, centroids: np.ndarray) -> Targets:
+    """The last decision's modes and leaders, aimed at where the targets are now."""
+    encroach = last.modes == MODE_ENCROACH
+    positions = np.where(encroach[:, None], robots[last.leaders], centroids)
+    return last._replace(positions=positions)
+
+
+def encroach_threshold(
+    own: np.ndarray, busiest: np.ndarray, settle_tolerance: float = 0.0
+) -> np.ndarray:
+    """rho_0 = |M_m - M_i| / M_i (eq. 9), clamped to [0, 1]; 0 below the settle tolerance.
 
     Args:
         own: M_i. Shape (n,).
         busiest: M_m, the largest workload among i's neighbours (i included). Shape (n,).
+        settle_tolerance: Relative gaps below this count as balanced (rho_0 = 0); 0 is the
+            paper's rule.
 
     Returns:
         rho_0. Shape (n,).
@@ -65,7 +112,9 @@ def encroach_threshold(own: np.ndarray, busiest: np.ndarray) -> np.ndarray:
     # (rho_0 = 1). With no gap at all (an idle robot among idle neighbours) there is nothing to
     # balance, so rho_0 = 0 and it follows CVT.
     ratio = np.divide(gap, own, out=np.ones_like(gap), where=own > 0.0)
-    return np.where(gap > 0.0, np.clip(ratio, 0.0, 1.0), 0.0)
+    # With tolerance 0 the comparison is never true (ratio >= 0): the paper's rule, bit for bit.
+    settled = ratio < settle_tolerance
+    return np.where((gap > 0.0) & ~settled, np.clip(ratio, 0.0, 1.0), 0.0)
 
 
 def consensus_targets(
@@ -75,6 +124,7 @@ def consensus_targets(
     adjacency: np.ndarray,
     rng: np.random.Generator,
     encroach_gain: float,
+    settle_tolerance: float = 0.0,
 ) -> Targets:
     """Algorithm 2: with probability rho_0, drive gently toward the busiest neighbour.
 
@@ -86,12 +136,13 @@ def consensus_targets(
         rng: Draws rho^i ~ U(0, 1), one per robot per tick whatever the outcome, so the random
             stream does not depend on the branch taken.
         encroach_gain: Factor < 1 on kp toward p_m ("the encroach movement cannot be too fast").
+        settle_tolerance: See :func:`encroach_threshold`.
     """
     n = len(robots)
     # Busiest neighbour: argmax over N_i; argmax takes the lowest index on ties.
     neighbour_mass = np.where(adjacency, masses[None, :], -np.inf)
     leaders = np.argmax(neighbour_mass, axis=1)
-    rho0 = encroach_threshold(masses, masses[leaders])
+    rho0 = encroach_threshold(masses, masses[leaders], settle_tolerance)
     rho = rng.uniform(size=n)
     encroach = (rho <= rho0) & (leaders != np.arange(n))
     positions = np.where(encroach[:, None], robots[leaders], centroids)

@@ -123,12 +123,24 @@ def check_policy(p: PolicyConfig) -> None:
 
 
 def check_scenario(s: Scenario) -> None:
-    """Checks across sections: robots for the graph, kd for mink."""
+    """Checks across sections: robots for the graph, kd for mink, the decision period."""
     if _uses_ba_graph(s.policy) and s.robots.count < 4:
         _fail(s, "robots.count", "the Barabasi-Albert graph needs at least 4 robots")
     if s.safety.mode == "mink" and s.control.kd <= 0:
         # The PD law follows mink's reference velocity through kd; with kd = 0 nothing brakes.
         _fail(s, "control.kd", "must be positive with safety.mode = 'mink'")
+    period = s.policy.decision_period
+    if period > 0 and not _whole_multiple(period * s.control.rate):
+        _fail(
+            s,
+            "policy.decision_period",
+            f"{period:g} s is not a whole number of control periods (1/{s.control.rate:g} s)",
+        )
+
+
+def _whole_multiple(ratio: float) -> bool:
+    # The ratio of decimal inputs is whole only up to rounding, hence the relative tolerance.
+    return ratio >= 1 - 1e-9 and abs(ratio - round(ratio)) <= 1e-6 * ratio
 
 
 def _uses_ba_graph(p: PolicyConfig) -> bool:

@@ -151,6 +151,16 @@ class PolicyConfig:
     graph: Graph = "ba"
     ba_edges: int = field(default=2, metadata=meta(positive=True))
     graph_seed: int | None = field(default=None, metadata=meta(nonneg=True))
+    settle_tolerance: float = field(
+        default=0.0,
+        metadata=meta(nonneg=True, unit=True, doc="|M_m - M_i| / M_i below which rho_0 = 0"),
+    )
+    decision_period: float = field(
+        default=0.0, metadata=meta(nonneg=True, doc="[s] between decisions; 0: every tick")
+    )
+    target_smoothing: float = field(
+        default=0.0, metadata=meta(nonneg=True, doc="[s] time constant on targets; 0: none")
+    )
 
     def __post_init__(self) -> None:
         check_fields(self, self.SECTION)

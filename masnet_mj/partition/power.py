@@ -1,0 +1,119 @@
+"""Power-diagram assignment of the sensors: sensor j goes to argmin_i |q_j - p_i|^2 - w_i.
+
+With all weights equal this is the ordinary discrete Voronoi partition of eq. 3. Raising w_i
+grows robot i's cell. Plain numpy and scipy.
+
+Few robots are decided by a blocked brute force; many by a KD-tree and the lifting trick: with
+W = max_i w_i, robot i lifted to (x_i, y_i, sqrt(W - w_i)) and sensor j to (x_j, y_j, 0) are at
+squared distance |q_j - p_i|^2 + W - w_i, so the nearest lifted robot is the power-nearest one.
+Sensors within rounding of a tie are re-decided by the brute force, so both paths agree exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from masnet_mj.partition.cells import Partition, partition
+
+# As in :mod:`~masnet_mj.partition.nearest`: the brute force below, the KD-tree above.
+BRUTE_FORCE_MAX_ROBOTS = 32
+# Lifted distances closer than this (relative) are re-decided by the brute force.
+TIE_RTOL = 1e-9
+# Sensors per block of the brute force: bounds the (block, n) scratch arrays.
+_BLOCK = 8192
+
+
+def power_costs(sensors: np.ndarray, robots: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """|q_j - p_i|^2 - w_i for every sensor and robot.
+
+    Args:
+        sensors: Shape (m, 2) [m].
+        robots: Shape (n, 2) [m].
+        weights: w_i. Shape (n,) [m^2].
+
+    Returns:
+        Shape (m, n) [m^2].
+    """
+    dx = sensors[:, None, 0] - robots[None, :, 0]
+    dy = sensors[:, None, 1] - robots[None, :, 1]
+    return dx * dx + dy * dy - weights[None, :]
+
+
+def power_assignment_brute_force(
+    sensors: np.ndarray, robots: np.ndarray, weights: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Reference rule: argmin of the power cost, lowest robot index on ties, in blocks.
+
+    Args:
+        sensors: Shape (m, 2) [m].
+        robots: Shape (n, 2) [m].
+        weights: Shape (n,) [m^2].
+
+    Returns:
+        Robot index per sensor (shape (m,) int) and its power cost (shape (m,) [m^2]).
+    """
+    assignment = np.empty(len(sensors), dtype=np.intp)
+    cost = np.empty(len(sensors))
+    for start in range(0, len(sensors), _BLOCK):
+        block = slice(start, start + _BLOCK)
+        c = power_costs(sensors[block], robots, weights)
+        assignment[block] = np.argmin(c, axis=1)  # the first minimum: lowest index wins ties
+        cost[block] = c[np.arange(len(c)), assignment[block]]
+    return assignment, cost
+
+
+def power_assignment(
+    sensors: np.ndarray, robots: np.ndarray, weights: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each sensor's power-nearest robot (equals :func:`power_assignment_brute_force`).
+
+    Args:
+        sensors: Shape (m, 2) [m].
+        robots: Shape (n, 2) [m].
+        weights: Shape (n,) [m^2].
+
+    Returns:
+        Robot index per sensor (shape (m,) int) and its power cost (shape (m,) [m^2]).
+    """
+    sensors = np.asarray(sensors, dtype=float)
+    robots = np.asarray(robots, dtype=float)
+    weights = np.asarray(weights, dtype=float)
+    if len(robots) <= BRUTE_FORCE_MAX_ROBOTS or len(sensors) == 0:
+        return power_assignment_brute_force(sensors, robots, weights)
+    top = weights.max()
+    lifted = np.column_stack([robots, np.sqrt(top - weights)])
+    flat = np.column_stack([sensors, np.zeros(len(sensors))])
+    dist, idx = cKDTree(lifted).query(flat, k=2)
+    assignment = idx[:, 0].astype(np.intp)
+    cost = dist[:, 0] ** 2 - top
+    near_tie = dist[:, 1] - dist[:, 0] <= TIE_RTOL * (1.0 + dist[:, 1])
+    if np.any(near_tie):
+        assignment[near_tie], cost[near_tie] = power_assignment_brute_force(
+            sensors[near_tie], robots, weights
+        )
+    return assignment, cost
+
+
+def power_partition(
+    sensors: np.ndarray,
+    readings: np.ndarray,
+    robots: np.ndarray,
+    weights: np.ndarray,
+    cell_area: float,
+) -> tuple[Partition, np.ndarray]:
+    """The power cells' assignment, workloads and centroids, and each sensor's power cost.
+
+    Args:
+        sensors: q_j. Shape (m, 2) [m].
+        readings: phi(q_j). Shape (m,) [density].
+        robots: p_i. Shape (n, 2) [m].
+        weights: w_i. Shape (n,) [m^2].
+        cell_area: Delta A [m^2].
+
+    Returns:
+        The partition (an empty cell has mass 0 and its robot's position as centroid) and the
+        power cost per sensor (shape (m,) [m^2]).
+    """
+    assignment, cost = power_assignment(sensors, robots, weights)
+    return partition(sensors, readings, robots, cell_area, assignment=assignment), cost

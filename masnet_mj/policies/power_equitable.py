@@ -1,0 +1,102 @@
+"""The equitable baseline: every robot drives to the centroid of its equal-workload power cell.
+
+The sensors are split by a power diagram (sensor j to argmin_i |q_j - p_i|^2 - w_i) whose
+weights w are adjusted each tick by dual ascent (:func:`~masnet_mj.partition.equitable.
+equalize_weights`) so that every cell carries the same workload; each robot then targets its
+power cell's density-weighted centroid, a Lloyd step on centroidal power diagrams of equal mass
+(Cortés 2010; Pavone, Arsie, Frazzoli, Bullo 2011; Bourne and Roper 2015). It is the reference
+the consensus's balance is measured against, not a networked algorithm: it assumes the density
+known (like ``cvt-exact``), reading the noiseless field from the sources' positions.
+
+The loop's H1 and H2 are measured on the ordinary Voronoi partition (nearest robot); the power
+cells' own workloads are :attr:`PowerEquitablePolicy.power_cells`.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from masnet_mj import placement, streams
+from masnet_mj.field import sensor_readings
+from masnet_mj.partition import Partition
+from masnet_mj.partition.equitable import equalize_weights
+from masnet_mj.policies.base import Decision, Observation, Policy
+from masnet_mj.policies.targets import cvt_targets
+
+if TYPE_CHECKING:
+    from masnet_mj.scenario import Scenario
+
+#: Power assignments per tick: bounds the policy's cost; warm starts carry the rest over.
+EVALUATIONS_PER_TICK = 10
+#: Workloads within this fraction of the mean count as equal; the ascent stops there.
+WORKLOAD_RTOL = 1e-3
+#: The first tick's ascent step [m^2 / (density m^2)]; backtracking adapts it within a tick.
+INITIAL_STEP = 1.0
+
+
+def scenario_sensors(scenario: Scenario) -> np.ndarray:
+    """The scenario's sensors q_j, placed as the simulation places them. Shape (m, 2) [m]."""
+    s = scenario
+    if s.sensors.layout == "grid":
+        return placement.grid_sensors(*s.sensors.grid, size=s.arena_size)
+    rng = streams.stream(s.resolved_seed(s.sensors.layout_seed), streams.SENSORS)
+    return placement.random_sensors(s.sensors.count, rng, size=s.arena_size)
+
+
+class PowerEquitablePolicy(Policy):
+    """``policy.algorithm = "power-equitable"``: Lloyd steps on equal-workload power cells.
+
+    Attributes:
+        weights: The power weights of the last tick, mean 0. Shape (n,) [m^2].
+        power_cells: The last tick's power partition (its ``masses`` are the workloads the
+            policy equalises), or None before the first tick.
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        super().__init__(scenario)
+        self.n = scenario.robots.count
+        self.sensors = scenario_sensors(scenario)
+        self.cell_area = scenario.arena_size**2 / len(self.sensors)
+        self.amplitudes = np.array(scenario.source_amplitudes())
+        self.decays = np.array(scenario.source_decays())
+        self.threshold = scenario.field.threshold
+        self.weights = np.zeros(self.n)
+        self.power_cells: Partition | None = None
+        self._step = INITIAL_STEP
+        self._run_rng: np.random.Generator | None = None
+        self._sources: np.ndarray | None = None
+        self._readings = np.zeros(len(self.sensors))
+
+    def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
+        if rng is not self._run_rng:
+            # Each run hands the policy a fresh random stream: start the run from zero weights
+            # (the ordinary Voronoi cells), so two runs of one Simulation decide alike.
+            self._run_rng, self._step, self._sources = rng, INITIAL_STEP, None
+            self.weights = np.zeros(self.n)
+        balance = equalize_weights(
+            self.sensors,
+            self._readings_for(observation.sources),
+            observation.positions,
+            self.cell_area,
+            self.weights,
+            self._step,
+            max_evaluations=EVALUATIONS_PER_TICK,
+            rtol=WORKLOAD_RTOL,
+        )
+        self.weights, self._step, self.power_cells = (
+            balance.weights,
+            balance.step,
+            balance.partition,
+        )
+        return Decision(cvt_targets(balance.partition.centroids))
+
+    def _readings_for(self, sources: np.ndarray) -> np.ndarray:
+        """The noiseless readings for the sources, recomputed only when they moved."""
+        if self._sources is None or not np.array_equal(sources, self._sources):
+            self._sources = sources.copy()
+            self._readings = sensor_readings(
+                self.sensors, sources, self.amplitudes, self.decays, self.threshold
+            )
+        return self._readings

@@ -1,0 +1,97 @@
+import numpy as np
+import pytest
+
+from masnet_mj import Simulation, load_scenario
+from masnet_mj.field import sensor_readings
+from masnet_mj.partition.equitable import equalize_weights
+from masnet_mj.partition.power import power_partition
+from masnet_mj.placement import grid_sensors
+from masnet_mj.policies import PowerEquitablePolicy, policy_class
+from masnet_mj.scenario import Scenario, SensorConfig
+from masnet_mj.simulation import sensor_positions
+
+SOURCES = np.array([[0.3, 0.3], [0.3, 0.7], [0.7, 0.3], [0.7, 0.7]])
+
+
+def _paper_field(grid=100):
+    sensors = grid_sensors(grid, grid)
+    readings = sensor_readings(sensors, SOURCES, np.full(4, 0.6), np.full(4, 10.0), 0.1)
+    return sensors, readings, 1.0 / len(sensors)
+
+
+def test_registered_as_power_equitable():
+    assert policy_class("power-equitable") is PowerEquitablePolicy
+
+
+def test_dual_ascent_raises_the_weight_of_a_light_cell():
+    sensors, readings, area = _paper_field()
+    robots = np.random.default_rng(0).uniform(0.1, 0.9, (8, 2))
+    start, _ = power_partition(sensors, readings, robots, np.zeros(8), area)
+    lightest = int(np.argmin(start.masses))
+    heaviest = int(np.argmax(start.masses))
+    balance = equalize_weights(sensors, readings, robots, area, np.zeros(8), 1.0, 3, 1e-6)
+    assert balance.weights[lightest] > 0 > balance.weights[heaviest]
+    assert balance.partition.masses[lightest] > start.masses[lightest]
+
+
+def test_fixed_robots_reach_equal_workloads():
+    sensors, readings, area = _paper_field()
+    robots = np.random.default_rng(1).uniform(0.1, 0.9, (12, 2))
+    balance = equalize_weights(sensors, readings, robots, area, np.zeros(12), 1.0, 400, 1e-3)
+    masses = balance.partition.masses
+    assert np.max(np.abs(masses - masses.mean())) <= 1e-2 * masses.mean()
+
+
+def test_empty_cell_gains_sensors():
+    sensors, readings, area = _paper_field(40)
+    robots = np.array([[0.3, 0.3], [0.7, 0.7], [0.31, 0.31]])
+    weights = np.array([0.0, 0.0, -1.0])  # robot 2's power cell is empty
+    empty, _ = power_partition(sensors, readings, robots, weights, area)
+    assert empty.masses[2] == 0.0
+    np.testing.assert_array_equal(empty.centroids[2], robots[2])  # it holds still
+    balance = equalize_weights(sensors, readings, robots, area, weights, 1.0, 200, 1e-3)
+    assert balance.partition.masses[2] > 0.5 * balance.partition.masses.mean()
+
+
+def test_zero_total_mass_keeps_the_weights():
+    sensors, _, area = _paper_field(20)
+    robots = np.array([[0.2, 0.2], [0.8, 0.8]])
+    weights = np.array([0.01, -0.01])
+    balance = equalize_weights(sensors, np.zeros(len(sensors)), robots, area, weights, 1.0)
+    np.testing.assert_array_equal(balance.weights, weights)
+    assert balance.evaluations == 1
+    np.testing.assert_array_equal(balance.partition.centroids, robots)
+
+
+def test_policy_places_sensors_as_the_simulation_does():
+    scenario = Scenario(
+        sensors=SensorConfig(layout="random", count=300, layout_seed=4),
+        policy=Scenario().policy.__class__(algorithm="power-equitable"),
+    )
+    policy = PowerEquitablePolicy(scenario)
+    np.testing.assert_array_equal(policy.sensors, sensor_positions(scenario))
+
+
+@pytest.fixture(scope="module")
+def paper_run():
+    scenario = load_scenario(
+        "scenarios/paper-static-cvt.toml",
+        ["policy.algorithm=power-equitable", "safety.mode=none"],
+        duration=6.0,
+    )
+    simulation = Simulation(scenario)
+    return simulation, simulation.run()
+
+
+def test_paper_field_run_ends_with_workloads_within_one_percent(paper_run):
+    # Measured on the power cells the policy balances; the loop's H2 (ordinary Voronoi cells)
+    # is not equalised and is reported by benchmarks/equitable.py.
+    simulation, _ = paper_run
+    masses = simulation.policy.power_cells.masses
+    assert np.max(np.abs(masses - masses.mean())) <= 1e-2 * masses.mean()
+
+
+def test_two_runs_of_one_simulation_agree(paper_run):
+    simulation, result = paper_run
+    again = simulation.run()
+    np.testing.assert_array_equal(again.positions_final, result.positions_final)
