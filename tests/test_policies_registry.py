@@ -27,7 +27,9 @@ def test_shipped_policies_are_registered_in_order():
 def test_unknown_policy_lists_the_available_names():
     with pytest.raises(PolicyError) as err:
         policy_class("lloyd")
-    assert str(err.value).startswith("unknown value 'lloyd'. Available: cvt, consensus, cvt-exact")
+    assert str(err.value).startswith(
+        "unknown value 'lloyd'. Available: cvt, consensus, cvt-exact, power-equitable"
+    )
 
 
 def test_a_name_cannot_be_taken_twice():
@@ -40,7 +42,7 @@ def test_unknown_policy_in_a_scenario_file_is_one_line(scenario_dir):
     with pytest.raises(ScenarioError) as err:
         load_scenario(scenario_dir / "paper-static-cvt.toml", ["policy.algorithm=lloyd"])
     assert str(err.value).startswith(
-        "--set: policy.algorithm: unknown value 'lloyd'. Available: cvt, consensus, cvt-exact"
+        "--set: policy.algorithm: unknown value 'lloyd'. Available: cvt, consensus, cvt-exact, power-equitable"
     )
 
 

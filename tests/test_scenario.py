@@ -73,7 +73,7 @@ def test_missing_file(tmp_path):
         ("duration = -1.0", "FILE: duration: must be positive, got -1.0"),
         (
             "[policy]\nalgorithm = 'lloyd'",
-            "FILE: policy.algorithm: unknown value 'lloyd'. Available: cvt, consensus, cvt-exact",
+            "FILE: policy.algorithm: unknown value 'lloyd'. Available: cvt, consensus, cvt-exact, power-equitable",
         ),
         (
             "[sources]\npositions = [[0.3, 1.2]]",

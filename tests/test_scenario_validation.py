@@ -93,7 +93,7 @@ BAD = [
         {"policy.algorithm": "lloyd"},
         "policy.algorithm",
         "PolicyConfig",
-        "unknown value 'lloyd'. Available: cvt, consensus, cvt-exact",
+        "unknown value 'lloyd'. Available: cvt, consensus, cvt-exact, power-equitable",
     ),
     (
         {"sources.positions": ((0.3, 1.2),)},
@@ -191,6 +191,18 @@ BAD = [
         "control.kd",
         "Scenario",
         "must be positive with safety.mode = 'mink'",
+    ),
+    (
+        {"policy.decision_period": 0.03},
+        "policy.decision_period",
+        "Scenario",
+        "0.03 s is not a whole number of control periods (1/50 s)",
+    ),
+    (
+        {"policy.settle_tolerance": 1.5},
+        "policy.settle_tolerance",
+        "PolicyConfig",
+        "must be at most 1, got 1.5",
     ),
 ]
 IDS = [f"{key}:{reason[:30]}" for _, key, _, reason in BAD]
