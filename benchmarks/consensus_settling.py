@@ -45,17 +45,11 @@ SCENARIO = ROOT / "scenarios" / "paper-static-consensus.toml"
 #: paper's rule.
 SETTINGS = (
     ("paper", 0.0, 0.0, 0.0),
-    ("tol 0.05", 0.05, 0.0, 0.0),
     ("tol 0.1", 0.1, 0.0, 0.0),
-    ("tol 0.2", 0.2, 0.0, 0.0),
     ("period 0.5 s", 0.0, 0.5, 0.0),
     ("period 2 s", 0.0, 2.0, 0.0),
-    ("smoothing 1 s", 0.0, 0.0, 1.0),
     ("smoothing 2 s", 0.0, 0.0, 2.0),
-    ("smoothing 4 s", 0.0, 0.0, 4.0),
-    ("smoothing 8 s", 0.0, 0.0, 8.0),
     ("tol 0.3, smoothing 1 s", 0.3, 0.0, 1.0),
-    ("tol 0.3, smoothing 2 s", 0.3, 0.0, 2.0),
 )
 
 
