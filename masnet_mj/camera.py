@@ -27,6 +27,23 @@ class RenderUnavailable(MasnetError):
     """No OpenGL backend could render offscreen; the message says why in one line."""
 
 
+def top_down_view(model: mujoco.MjModel) -> tuple[float, float, float, float]:
+    """Where the ``top_down`` camera looks from: (x [m], y [m], height [m], fovy [deg]).
+
+    For :func:`masnet_mj.video.to_pixels`, which maps arena points onto its frames.
+    """
+    cam = model.camera(CAMERA)
+    x, y, z = (float(v) for v in cam.pos)
+    return x, y, z, float(cam.fovy[0])
+
+
+def arena_view() -> tuple[float, float, float, float]:
+    """:func:`top_down_view` of ``models/arena.xml`` alone, without building a world."""
+    from masnet_mj.model_files import models_dir
+
+    return top_down_view(mujoco.MjModel.from_xml_path(str(models_dir() / "arena.xml")))
+
+
 class TopDownCamera:
     """Renders the arena from above, robots and source markers where the world has them.
 
@@ -42,6 +59,8 @@ class TopDownCamera:
         self.world = world
         model = world.model
         size = min(size, model.vis.global_.offwidth, model.vis.global_.offheight)
+        self.size = size
+        self.view = top_down_view(model)
         self._data = mujoco.MjData(model)
         try:
             with warnings.catch_warnings():

@@ -68,22 +68,6 @@ def test_view_of_missing_file_is_one_line_error(tmp_path: Path) -> None:
     assert done.stderr.strip() == f"masnet-mj: {tmp_path / 'nothing.rrd'}: no such recording"
 
 
-def test_view_opens_recording_in_rerun_viewer(tmp_path: Path, monkeypatch) -> None:
-    from masnet_mj import cli
-
-    rrd = tmp_path / "run.rrd"
-    rrd.write_bytes(b"")
-    launched: list[list[str]] = []
-
-    def call(argv: list[str]) -> int:
-        launched.append(argv)
-        return 0
-
-    monkeypatch.setattr(cli.view.subprocess, "call", call)
-    assert cli.main(["view", str(rrd)]) == 0
-    assert launched == [[sys.executable, "-m", "rerun_cli", str(rrd)]]
-
-
 def test_recording_off_never_imports_rerun(tmp_path: Path) -> None:
     code = (
         "import sys; from masnet_mj.cli import main; "

@@ -11,12 +11,12 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from masnet_mj.cli import compare, run, view
+from masnet_mj.cli import compare, run, video, view
 from masnet_mj.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 from masnet_mj.exceptions import MasnetError
 
 #: The subcommands, each a module with ``add_parser(subparsers)`` and ``main(args) -> int``.
-COMMANDS = {"run": run, "compare": compare, "view": view}
+COMMANDS = {"run": run, "compare": compare, "view": view, "video": video}
 
 
 def parser() -> argparse.ArgumentParser:

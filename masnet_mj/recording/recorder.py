@@ -19,6 +19,7 @@ import rerun as rr
 
 from masnet_mj.placement import grid_sensors
 from masnet_mj.recording.arrow import line_strips, points, segments, strips
+from masnet_mj.recording.columns import SERIES, Row, columns
 from masnet_mj.recording.static import FIELD_PIXELS, log_static
 from masnet_mj.recording.stream import scenario_document
 from masnet_mj.recording.styles import MODE_COLORS, Z_FIELD, heat_colors
@@ -33,14 +34,6 @@ DEFAULT_HZ = 20.0
 TRAIL_STEP = 0.01
 #: Scalar rows are buffered and sent with send_columns once this many have gathered.
 SERIES_FLUSH_ROWS = 40
-# The scalar series, in the order of a buffered row's fields after (tick, time).
-_SERIES = (
-    "metrics/h1",
-    "metrics/h2",
-    "metrics/mean_centroid_distance",
-    "metrics/encroaching",
-    "metrics/workloads",
-)
 
 
 class Recorder:
@@ -91,8 +84,8 @@ class Recorder:
         self._trail_logged: np.ndarray | None = None
         self._assignment_logged: np.ndarray | None = None
         self._assignment_seen: np.ndarray | None = None
-        self._rows: list[tuple[int, float, float, float, float, int, np.ndarray]] = []
-        self._series_sent = dict.fromkeys(_SERIES, 0)
+        self._rows: list[Row] = []
+        self._series_sent = dict.fromkeys(SERIES, 0)
         if scenario_text is None:
             scenario_text = scenario_document(info.scenario.path)
         log_static(stream, info, scenario_text)
@@ -133,7 +126,7 @@ class Recorder:
         # One tuple, appended in one step: a Ctrl-C between two statements never leaves the
         # series columns of unequal length.
         self._rows.append(
-            (
+            Row(
                 state.tick,
                 state.time,
                 state.h1,
@@ -257,26 +250,27 @@ class Recorder:
         Each series remembers how many rows it has sent, so a Ctrl-C between two calls leaves
         the others to be sent by the next flush (at close) without sending any row twice.
         """
-        for column, path in enumerate(_SERIES, start=2):
-            rows = self._rows[self._series_sent[path] :]
-            if not rows:
+        start = min(self._series_sent.values())
+        if start == len(self._rows):
+            return
+        ticks, times, values = columns(self._rows[start:])
+        for path in SERIES:
+            first = self._series_sent[path] - start
+            if first == len(ticks):
                 continue
-            ticks = np.array([row[0] for row in rows], dtype=np.int64)
-            times = np.array([row[1] for row in rows], dtype=float)
-            values = np.array([row[column] for row in rows], dtype=float)
             self.rec.send_columns(
                 path,
                 indexes=[
-                    rr.TimeColumn("tick", sequence=ticks),
-                    rr.TimeColumn("sim_time", duration=times),
+                    rr.TimeColumn("tick", sequence=ticks[first:]),
+                    rr.TimeColumn("sim_time", duration=times[first:]),
                 ],
-                columns=rr.Scalars.columns(scalars=values),
+                columns=rr.Scalars.columns(scalars=values[path][first:]),
             )
-            self._series_sent[path] += len(rows)
+            self._series_sent[path] = len(self._rows)
         sent = min(self._series_sent.values())
         if sent:
             del self._rows[:sent]
-            for path in _SERIES:
+            for path in SERIES:
                 self._series_sent[path] -= sent
 
     def close(self) -> str | None:

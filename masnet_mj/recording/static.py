@@ -80,11 +80,35 @@ STYLES: dict[str, tuple[Any, dict[str, Any]]] = {
     ),
     "metrics/h1": (
         rr.SeriesLines,
-        dict(names="H1 (information uncertainty)", colors=[(60, 120, 230)], widths=2.0),
+        dict(names="H1 (information uncertainty)", colors=[s.H1_COLOR], widths=2.0),
     ),
     "metrics/h2": (
         rr.SeriesLines,
-        dict(names="H2 (workload imbalance)", colors=[(230, 80, 60)], widths=2.0),
+        dict(names="H2 (workload imbalance)", colors=[s.H2_COLOR], widths=2.0),
+    ),
+    "metrics/log10/h1": (
+        rr.SeriesLines,
+        dict(names="log10 H1", colors=[s.H1_COLOR], widths=2.0),
+    ),
+    "metrics/log10/h2": (
+        rr.SeriesLines,
+        dict(names="log10 H2", colors=[s.H2_COLOR], widths=2.0),
+    ),
+    "metrics/log10/workload_cv": (
+        rr.SeriesLines,
+        dict(names="log10 workload CV (std / mean)", colors=[s.SPREAD_COLOR], widths=2.0),
+    ),
+    "metrics/workload_cv": (
+        rr.SeriesLines,
+        dict(names="workload CV (std / mean)", colors=[s.SPREAD_COLOR], widths=2.0),
+    ),
+    "metrics/workload_summary": (
+        rr.SeriesLines,
+        dict(
+            names=["min M_i", "mean M_i", "max M_i"],
+            colors=s.SUMMARY_COLORS,
+            widths=[1.5, 2.5, 1.5],
+        ),
     ),
     "metrics/mean_centroid_distance": (
         rr.SeriesLines,

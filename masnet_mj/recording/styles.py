@@ -7,15 +7,25 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Robot colour by mode: CVT (blue), encroach (orange). Indexed by ``Targets.modes``.
-MODE_COLORS = np.array([[60, 120, 230], [250, 140, 20]], dtype=np.uint8)
+#: Robot colour by mode: CVT (light blue), encroach (orange). Indexed by ``Targets.modes``.
+#: Light enough that the labels, drawn in the robot's colour, read on the dark theme.
+MODE_COLORS = np.array([[120, 180, 255], [255, 160, 40]], dtype=np.uint8)
 #: Heat-map colour where phi < s0 (a sensor there reads 0).
 BELOW_THRESHOLD_COLOR = np.array([96, 96, 96], dtype=np.uint8)
 BOUNDARY_COLOR = (230, 230, 230)
-SOURCE_COLOR = (230, 40, 30)
+# Light red: its labels stay readable on the viewer's dark theme and on the heat map's dark
+# end (a saturated red on dark purple did not).
+SOURCE_COLOR = (255, 110, 110)
 TARGET_COLOR = (255, 255, 255)
-ETERNAL_LINK_COLOR = (240, 240, 240)
-TEMPORARY_LINK_COLOR = (255, 215, 0)
+# Links are a layer to turn on (hidden in the default arena view); faint where shown, so the
+# robots and cells stay in front. RGBA.
+ETERNAL_LINK_COLOR = (240, 240, 240, 110)
+TEMPORARY_LINK_COLOR = (255, 215, 0, 140)
+#: The metric series: H1, H2, the workload spread, and min / mean / max of the workloads.
+H1_COLOR = (90, 150, 255)
+H2_COLOR = (255, 100, 80)
+SPREAD_COLOR = (120, 210, 120)
+SUMMARY_COLORS = [(150, 150, 150), (245, 245, 245), (150, 150, 150)]
 
 # Viridis at five stops; the heat map interpolates between them.
 _VIRIDIS = np.array(
@@ -48,8 +58,8 @@ RADIUS_CENTROIDS = 0.006
 RADIUS_TARGETS = 0.004
 RADIUS_TARGET_SEGMENTS = 0.0015
 RADIUS_TRAILS = 0.0015
-RADIUS_CELLS = 0.0018
-RADIUS_ETERNAL_LINKS = 0.0035
+RADIUS_CELLS = 0.0025
+RADIUS_ETERNAL_LINKS = 0.002
 RADIUS_TEMPORARY_LINKS = 0.0012
 
 # Draw order, back to front.

@@ -1,0 +1,97 @@
+"""Videos: ``run --video`` (the observer) and ``masnet-mj video RUN.rrd`` write playable files."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rrd_helpers import DYNAMIC, ROOT, masnet
+
+from masnet_mj.video import pixels_per_metre, to_pixels
+
+iio = pytest.importorskip("imageio.v3", reason="needs the video extra: masnet-mj[video]")
+pytest.importorskip("imageio_ffmpeg", reason="needs the video extra: masnet-mj[video]")
+
+
+def headless_env() -> dict[str, str]:
+    return {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "MUJOCO_GL")}
+
+
+def test_top_down_projection_puts_the_arena_centre_mid_frame_and_y_up() -> None:
+    view = (0.5, 0.5, 1.45, 45.0)
+    px = to_pixels(np.array([[0.5, 0.5], [0.5, 1.0]]), view, 480)
+    np.testing.assert_allclose(px[0], [240.0, 240.0])
+    # y up in the arena is up in the image: a smaller row.
+    assert px[1, 1] == pytest.approx(240.0 - 0.5 * pixels_per_metre(view, 480))
+
+
+# The observer as run --video adds it, in a fresh process: MuJoCo takes its GL backend from
+# the environment when first imported, which this test process may have done already.
+_RUN_VIDEO = """
+import argparse, sys
+from pathlib import Path
+from masnet_mj.cli import video
+args = argparse.Namespace(video=Path(sys.argv[1]), video_fps=10.0)
+assert video.check_video_options(args)
+from rrd_helpers import small_scenario
+from masnet_mj.simulation import Simulation
+sim = Simulation(small_scenario(duration=0.5))
+writer = video.make_video_writer(args, sim)
+sim.run(observers=[writer])
+print(writer.close())
+"""
+
+
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_run_video_writes_one_frame_per_slot_at_the_frame_size(tmp_path: Path, suffix) -> None:
+    path = tmp_path / f"run{suffix}"
+    env = headless_env() | {"PYTHONPATH": f"{ROOT}{os.pathsep}{ROOT / 'tests'}"}
+    done = subprocess.run(
+        [sys.executable, "-c", _RUN_VIDEO, str(path)],
+        cwd=ROOT, capture_output=True, text=True, timeout=300, env=env,
+    )  # fmt: skip
+    assert done.returncode == 0 and done.stdout.strip() == "None", done.stderr
+    frames = iio.imread(path)
+    # Ticks 0..25 at 50 Hz, a frame every 0.1 s of simulated time: slots 0..5.
+    assert frames.shape[0] == 6 and frames.shape[1:3] == (480, 480)
+    assert frames[-1].std() > 10
+
+
+def test_video_of_a_rendered_recording_has_one_frame_per_recorded_frame(tmp_path: Path) -> None:
+    rrd, out = tmp_path / "run.rrd", tmp_path / "out"
+    done = masnet(
+        "run", str(DYNAMIC), "--duration", "0.5", "--set", "sensors.grid=[20, 20]",
+        "--out", str(out), "--rrd", str(rrd), "--rrd-hz", "10", "--render", env=headless_env(),
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    video = tmp_path / "run.mp4"
+    done = masnet("video", str(rrd), "--out", str(video), env=headless_env())
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == f"wrote {video} (6 frames)"
+    assert iio.imread(video).shape == (6, 480, 480, 3)
+
+
+def test_video_of_a_recording_without_frames_is_one_line(tmp_path: Path) -> None:
+    from rrd_helpers import record_small
+
+    rrd = tmp_path / "run.rrd"
+    record_small(rrd, hz=10.0, duration=0.2)
+    done = masnet("video", str(rrd), "--out", str(tmp_path / "v.mp4"), env=headless_env())
+    assert done.returncode == 2
+    assert (
+        done.stderr.strip() == f"masnet-mj: {rrd}: holds no camera frames; record it with --render"
+    )
+
+
+def test_video_of_the_wrong_kind_is_one_line(tmp_path: Path) -> None:
+    rrd = tmp_path / "run.rrd"
+    rrd.write_bytes(b"")
+    done = masnet("video", str(rrd), "--out", str(tmp_path / "v.avi"))
+    assert done.returncode == 2
+    assert (
+        done.stderr.strip() == f"masnet-mj: {tmp_path / 'v.avi'}: a video must end in .mp4 or .gif"
+    )
