@@ -2,7 +2,7 @@
 
 Runs ``paper-dynamic-consensus`` (or another scenario) alternately without and with a Rerun
 recording at the default logging rate, a few times each, and prints one JSON document with
-the median wall times of the loop, their ratio (the target is at most 1.5), the ratio of
+the median wall times of the loop, their ratio (the target is at most 1.2), the ratio of
 process CPU times (Rerun encodes and writes on its own threads) and the size of the ``.rrd``.
 The recorded timing includes closing the recording (flushing it to disk).
 
@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
         "median_s_unrecorded": round(median_plain, 3),
         "median_s_recorded": round(median_recorded, 3),
         "ratio": round(median_recorded / median_plain, 3),
-        "target_ratio": 1.5,
+        "target_ratio": 1.2,
         "cpu_ratio": round(cpu_recorded / cpu_plain, 3),
         "rrd_bytes": size,
         "rrd_mib": round(size / 2**20, 2),
