@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from masnet_mj.cli import video as video_cli
 from masnet_mj.cli.common import (
     EXIT_BAD_INPUT,
     add_scenario_options,
@@ -23,6 +24,7 @@ def add_parser(sub: Any) -> None:
     run.add_argument("scenario", type=Path, help="scenario TOML file")
     run.add_argument("--out", type=Path, help="output folder (default: out/<scenario name>)")
     add_scenario_options(run)
+    video_cli.add_video_options(run.add_argument_group("video"))
     recording = run.add_argument_group("recording (Rerun)")
     recording.add_argument("--rrd", type=Path, metavar="FILE", help="save a Rerun recording")
     recording.add_argument(
@@ -47,28 +49,34 @@ def main(args: argparse.Namespace) -> int:
     scenario = load(args.scenario, args)
     out_dir = args.out if args.out is not None else Path("out") / scenario.name
     recording = _check_recording_options(args)
-    # Imported after the recording options: --render must choose MuJoCo's GL backend before
-    # MuJoCo is first imported (by the simulation).
+    video_cli.check_video_options(args)
+    # Imported after the recording and video options: --render and --video must choose
+    # MuJoCo's GL backend before MuJoCo is first imported (by the simulation).
     from masnet_mj.output import RunFolder, check_distinct, probe_folder
     from masnet_mj.simulation import Simulation
 
     check_distinct(args.scenario, out_dir, args.rrd)
     probe_folder(out_dir, "--out")
     sim = Simulation(scenario)
+    video = video_cli.make_video_writer(args, sim)
     folder = RunFolder(out_dir)
     folder.begin(sim.n)
-    recording_failure = None
-    if not recording:
-        # Recording off: the rerun module is never imported and no recorder runs.
-        result = sim.run(observers=[folder], progress=True, spill=folder.spill)
-    else:
-        result, recording_failure = _run_recorded(sim, args, folder)
-    return _finish(result, folder, args, recording_failure)
+    observers: list[Any] = [folder] if video is None else [folder, video]
+    failures: list[str | None] = []
+    try:
+        if not recording:
+            # Recording off: the rerun module is never imported and no recorder runs.
+            result = sim.run(observers=observers, progress=True, spill=folder.spill)
+        else:
+            result, recording_failure = _run_recorded(sim, args, observers)
+            failures.append(recording_failure)
+    finally:
+        if video is not None:
+            failures.append(video.close())
+    return _finish(result, folder, args, [f for f in failures if f is not None])
 
 
-def _finish(
-    result: Any, folder: Any, args: argparse.Namespace, recording_failure: str | None
-) -> int:
+def _finish(result: Any, folder: Any, args: argparse.Namespace, failures: list[str]) -> int:
     """Write the run's files (holding signals meanwhile), print its summary, choose the status."""
     from masnet_mj import stopping
 
@@ -80,14 +88,15 @@ def _finish(
             summary = result.summary()
             write_failure = f"--out {folder.path}: cannot be written ({exc.strerror or exc})"
     _print_summary(summary, folder.path, written=write_failure is None)
-    if args.rrd is not None and recording_failure is None:
+    if not failures and args.rrd is not None:
         print(f"  wrote {args.rrd} (open it with: masnet-mj view {args.rrd})")
+    if not failures and args.video is not None:
+        print(f"  wrote {args.video}")
     if result.status == "diverged":
         print(f"masnet-mj: diverged: {result.stop_reason}", file=sys.stderr)
-    for failure in (write_failure, recording_failure):
-        if failure is not None:
-            print(f"masnet-mj: {failure}", file=sys.stderr)
-            return EXIT_BAD_INPUT
+    for failure in ([write_failure] if write_failure else []) + failures:
+        print(f"masnet-mj: {failure}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     return exit_status(result, held)
 
 
@@ -95,7 +104,7 @@ def _check_recording_options(args: argparse.Namespace) -> bool:
     """Validate the recording flags before the run; True if the run is recorded."""
     if args.render and (args.rrd is not None or args.spawn):
         # First: masnet_mj.output imports the simulation, and so MuJoCo.
-        _prepare_headless_gl()
+        video_cli.prepare_headless_gl()
     from masnet_mj.exceptions import OutputError
     from masnet_mj.output import probe_file
 
@@ -118,23 +127,9 @@ def _check_recording_options(args: argparse.Namespace) -> bool:
     return True
 
 
-def _prepare_headless_gl() -> None:
-    """Pick MuJoCo's OpenGL backend for offscreen frames; must run before MuJoCo is imported.
-
-    A user's MUJOCO_GL is kept. With a display, MuJoCo's default (GLFW) is kept. Headless,
-    OSMesa is chosen where its library is installed (software, works everywhere), else EGL.
-    """
-    import ctypes.util
-
-    if os.environ.get("MUJOCO_GL") or os.environ.get("DISPLAY"):
-        return
-    for backend, library in (("osmesa", "OSMesa"), ("egl", "EGL")):
-        if ctypes.util.find_library(library):
-            os.environ["MUJOCO_GL"] = backend
-            return
-
-
-def _run_recorded(sim: Any, args: argparse.Namespace, folder: Any) -> tuple[Any, str | None]:
+def _run_recorded(
+    sim: Any, args: argparse.Namespace, observers: list[Any]
+) -> tuple[Any, str | None]:
     """Run with a recorder; returns the result and why the recording failed (or None)."""
     from masnet_mj import recording
 
@@ -160,7 +155,7 @@ def _run_recorded(sim: Any, args: argparse.Namespace, folder: Any) -> tuple[Any,
         frames=camera.render if camera is not None else None,
     )
     try:
-        result = sim.run(observers=[folder, recorder], progress=True, spill=folder.spill)
+        result = sim.run(observers=[*observers, recorder], progress=True, spill=observers[0].spill)
     finally:
         # Also after Ctrl-C (run() returns normally, marked interrupted) or an error: the
         # buffered series are sent and the file gets its footer, so it loads.
@@ -168,15 +163,6 @@ def _run_recorded(sim: Any, args: argparse.Namespace, folder: Any) -> tuple[Any,
         if camera is not None:
             camera.close()
     return result, failure
-
-
-def _given_overrides(args: argparse.Namespace) -> list[str]:
-    given = [f"--set {item}" for item in args.overrides]
-    if args.seed is not None:
-        given.append(f"--seed {args.seed}")
-    if args.duration is not None:
-        given.append(f"--duration {args.duration}")
-    return given
 
 
 def _print_summary(summary: dict[str, Any], out_dir: Path, written: bool = True) -> None:
