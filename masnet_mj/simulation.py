@@ -19,9 +19,10 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from masnet_mj import control, metrics, placement, streams
+from masnet_mj import control, metrics, streams
 from masnet_mj.field import sensor_readings
 from masnet_mj.health import divergence
+from masnet_mj.layout import sensor_positions, start_positions
 from masnet_mj.naming import robot_prefix
 from masnet_mj.partition import PartitionTracker
 from masnet_mj.policies import Observation, make_policy
@@ -37,24 +38,8 @@ from masnet_mj.world import World
 
 Observer = Callable[[TickState], None]
 
-
-def start_positions(scenario: Scenario) -> np.ndarray:
-    """The robots' start: ``robots.positions``, or random in the start box. Shape (n, 2) [m]."""
-    s = scenario
-    if s.robots.positions is not None:
-        return np.array(s.robots.positions, dtype=float)
-    lo, hi = s.start_region
-    rng = streams.stream(s.seed, streams.ROBOTS)
-    return placement.random_start(s.robots.count, lo, hi, s.robots.min_separation, rng)
-
-
-def sensor_positions(scenario: Scenario) -> np.ndarray:
-    """The static sensors q_j: a grid of cell centres, or uniform random. Shape (m, 2) [m]."""
-    s = scenario
-    if s.sensors.layout == "grid":
-        return placement.grid_sensors(*s.sensors.grid, size=s.arena_size)
-    rng = streams.stream(s.resolved_seed(s.sensors.layout_seed), streams.SENSORS)
-    return placement.random_sensors(s.sensors.count, rng, size=s.arena_size)
+#: Robot count above which the mink layer solves one QP per group of binding pairs.
+GROUPED_SAFETY_ABOVE = 50
 
 
 class _Episode(NamedTuple):
@@ -164,6 +149,7 @@ class Simulation:
         s = self.scenario
         source_start = np.array(s.sources.positions, dtype=float)
         self.world.reset(self.start, source_start)
+        self.policy.reset()
         sources = make_source_motion(
             s.sources.motion,
             source_start,
@@ -215,7 +201,7 @@ class Simulation:
         else:
             readings = self._read(sources, episode.noise_rng)
             part = tracker.update(positions, readings)
-        observation = Observation(positions, velocities, part, sources)
+        observation = Observation(positions, velocities, part, sources, readings)
         decision = self.policy.decide(observation, episode.policy_rng)
         targets = decision.targets
         reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
@@ -338,6 +324,9 @@ def make_reference_filter(scenario: Scenario, world: World) -> ReferenceFilter:
             min_distance=scenario.safety.min_distance,
             kp=scenario.control.kp,
             kd=scenario.control.kd,
+            # Above a few dozen robots, independent QPs per group of binding pairs beat one
+            # whole-scene QP (docs/swarm.md); below, the whole scene is one small QP.
+            grouped=world.n_robots > GROUPED_SAFETY_ABOVE,
         )
     raise ValueError(f"unknown safety mode {scenario.safety.mode!r}")  # pragma: no cover
 

@@ -3,12 +3,12 @@ import pytest
 
 from masnet_mj import Simulation, load_scenario
 from masnet_mj.field import sensor_readings
+from masnet_mj.layout import sensor_positions
 from masnet_mj.partition.equitable import equalize_weights
 from masnet_mj.partition.power import power_partition
 from masnet_mj.placement import grid_sensors
 from masnet_mj.policies import PowerEquitablePolicy, policy_class
 from masnet_mj.scenario import Scenario, SensorConfig
-from masnet_mj.simulation import sensor_positions
 
 SOURCES = np.array([[0.3, 0.3], [0.3, 0.7], [0.7, 0.3], [0.7, 0.7]])
 

@@ -34,12 +34,15 @@ class Observation(NamedTuple):
         partition: The sensors' cells: assignment, workloads M_i and centroids p_i*.
         sources: Source positions (only baselines that assume a known density may read them).
             Shape (s, 2) [m].
+        readings: What each sensor reports this tick, in the order of
+            :func:`masnet_mj.layout.sensor_positions`, or None where unknown. Shape (m,).
     """
 
     positions: np.ndarray
     velocities: np.ndarray
     partition: Partition
     sources: np.ndarray
+    readings: np.ndarray | None = None
 
 
 class Decision(NamedTuple):
@@ -74,6 +77,9 @@ class Policy(abc.ABC):
 
     def __init__(self, scenario: Scenario) -> None:
         self.eternal_links: np.ndarray = NO_LINKS
+
+    def reset(self) -> None:  # noqa: B027 - a hook, deliberately empty by default
+        """Forget what earlier runs left behind; called at the start of every run."""
 
     @abc.abstractmethod
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:

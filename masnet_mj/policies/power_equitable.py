@@ -5,8 +5,8 @@ weights w are adjusted each tick by dual ascent (:func:`~masnet_mj.partition.equ
 equalize_weights`) so that every cell carries the same workload; each robot then targets its
 power cell's density-weighted centroid, a Lloyd step on centroidal power diagrams of equal mass
 (Cortés 2010; Pavone, Arsie, Frazzoli, Bullo 2011; Bourne and Roper 2015). It is the reference
-the consensus's balance is measured against, not a networked algorithm: it assumes the density
-known (like ``cvt-exact``), reading the noiseless field from the sources' positions.
+the consensus's balance is measured against, not a networked algorithm: it is centralised
+(one dual ascent over all the sensors' readings), where consensus only talks to neighbours.
 
 The loop's H1 and H2 are measured on the ordinary Voronoi partition (nearest robot); the power
 cells' own workloads are :attr:`PowerEquitablePolicy.power_cells`.
@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from masnet_mj import placement, streams
 from masnet_mj.field import sensor_readings
+from masnet_mj.layout import sensor_positions
 from masnet_mj.partition import Partition
 from masnet_mj.partition.equitable import equalize_weights
 from masnet_mj.policies.base import Decision, Observation, Policy
@@ -36,15 +36,6 @@ WORKLOAD_RTOL = 1e-3
 INITIAL_STEP = 1.0
 
 
-def scenario_sensors(scenario: Scenario) -> np.ndarray:
-    """The scenario's sensors q_j, placed as the simulation places them. Shape (m, 2) [m]."""
-    s = scenario
-    if s.sensors.layout == "grid":
-        return placement.grid_sensors(*s.sensors.grid, size=s.arena_size)
-    rng = streams.stream(s.resolved_seed(s.sensors.layout_seed), streams.SENSORS)
-    return placement.random_sensors(s.sensors.count, rng, size=s.arena_size)
-
-
 class PowerEquitablePolicy(Policy):
     """``policy.algorithm = "power-equitable"``: Lloyd steps on equal-workload power cells.
 
@@ -57,7 +48,7 @@ class PowerEquitablePolicy(Policy):
     def __init__(self, scenario: Scenario) -> None:
         super().__init__(scenario)
         self.n = scenario.robots.count
-        self.sensors = scenario_sensors(scenario)
+        self.sensors = sensor_positions(scenario)
         self.cell_area = scenario.arena_size**2 / len(self.sensors)
         self.amplitudes = np.array(scenario.source_amplitudes())
         self.decays = np.array(scenario.source_decays())
@@ -77,7 +68,11 @@ class PowerEquitablePolicy(Policy):
             self.weights = np.zeros(self.n)
         balance = equalize_weights(
             self.sensors,
-            self._readings_for(observation.sources),
+            # The sensors' own readings; an observation without them (built by hand) falls
+            # back on the noiseless field of the sources.
+            observation.readings
+            if observation.readings is not None
+            else self._readings_for(observation.sources),
             observation.positions,
             self.cell_area,
             self.weights,
