@@ -22,6 +22,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from masnet_mj.cli import main
+from masnet_mj.output.run_folder import RESULT_FILES
 from masnet_mj.scenario import SECTIONS, Scenario
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper-static-cvt.toml"
@@ -170,7 +171,7 @@ def test_every_generated_scenario_ends_cleanly(tmp_path_factory, capsys, sets):
         assert _files(work) == set(), sets
         return
     assert stderr.count("\n") == (1 if code == 3 else 0), (sets, stderr)
-    assert _files(work) == {out / "summary.json", out / "metrics.csv"}, sets
+    assert _files(work) == {out / name for name in RESULT_FILES}, sets
     summary = json.loads((out / "summary.json").read_text(), parse_constant=_reject)
     assert summary["status"] == ("complete" if code == 0 else "diverged")
     if code == 0:

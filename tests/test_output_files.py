@@ -9,6 +9,7 @@ from pathlib import Path
 
 from masnet_mj.cli import main
 from masnet_mj.output import csv_cell, json_text, strict
+from masnet_mj.output.run_folder import RESULT_FILES
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper-static-cvt.toml"
 
@@ -46,7 +47,7 @@ def test_metrics_rows_equal_the_summary_and_the_partial_file_is_gone(tmp_path, c
     rows = list(csv.DictReader((out / "metrics.csv").open()))
     assert len(rows) == 51 and float(rows[-1]["h2"]) == summary["h2_final"]
     assert float(rows[-1]["workload_03"]) == summary["workloads_final"][3]
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.csv", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)
 
 
 def test_a_new_run_never_leaves_an_old_summary_beside_new_rows(tmp_path, capsys):
@@ -54,6 +55,10 @@ def test_a_new_run_never_leaves_an_old_summary_beside_new_rows(tmp_path, capsys)
 
     out = tmp_path / "out"
     assert main(["run", str(SCENARIO), "--out", str(out), "--duration", "0.1"]) == 0
-    RunFolder(out).begin(12)  # a second run starts, and is killed before it ends
-    assert not (out / "summary.json").exists() and not (out / "metrics.csv").exists()
+    from masnet_mj.scenario import load_scenario
+    from masnet_mj.simulation import Simulation
+
+    # a second run starts, and is killed before it ends
+    RunFolder(out).begin(Simulation(load_scenario(SCENARIO)).info)
+    assert not any((out / name).exists() for name in RESULT_FILES)
     assert (out / "metrics.partial.csv").read_text().startswith("t,h1,h2,")

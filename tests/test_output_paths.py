@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from masnet_mj.cli import main
+from masnet_mj.output.run_folder import RESULT_FILES
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper-static-cvt.toml"
 
@@ -38,12 +39,8 @@ def test_default_folder_is_under_out_of_the_working_directory(tmp_path, monkeypa
     monkeypatch.chdir(tmp_path)
     code, _, _ = _run(["run", SCENARIO, "--duration", "0.1", "--set", "name=ok.1_-x"], capsys)
     assert code == 0
-    assert _tree(tmp_path) == {
-        "out",
-        "out/ok.1_-x",
-        "out/ok.1_-x/summary.json",
-        "out/ok.1_-x/metrics.csv",
-    }
+    folder = "out/ok.1_-x"
+    assert _tree(tmp_path) == {"out", folder} | {f"{folder}/{name}" for name in RESULT_FILES}
 
 
 @pytest.mark.parametrize(

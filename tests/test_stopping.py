@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from masnet_mj.output.run_folder import RESULT_FILES
+
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper-dynamic-consensus.toml"
 
 
@@ -49,7 +51,7 @@ def test_a_stop_signal_writes_the_results_so_far(tmp_path, signum, status):
     assert summary["status"] == "interrupted" and 0 < summary["sim_time_s"] < 60
     rows = (out / "metrics.csv").read_text().count("\n") - 1
     assert rows == round(summary["sim_time_s"] * 50) + 1
-    assert sorted(p.name for p in out.iterdir()) == ["metrics.csv", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)
     verify = subprocess.run(
         [sys.executable, "-m", "rerun_cli", "rrd", "verify", str(rrd)],
         capture_output=True,

@@ -14,12 +14,18 @@ import sys
 from collections.abc import Sequence
 
 from masnet_mj import stopping
-from masnet_mj.cli import compare, run, video, view
+from masnet_mj.cli import compare, run, scenarios, video, view
 from masnet_mj.cli.common import EXIT_BAD_INPUT
 from masnet_mj.exceptions import MasnetError
 
 #: The subcommands, each a module with ``add_parser(subparsers)`` and ``main(args) -> int``.
-COMMANDS = {"run": run, "compare": compare, "view": view, "video": video}
+COMMANDS = {
+    "run": run,
+    "compare": compare,
+    "scenarios": scenarios,
+    "view": view,
+    "video": video,
+}
 
 
 def parser() -> argparse.ArgumentParser:

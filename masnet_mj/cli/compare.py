@@ -7,13 +7,16 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from masnet_mj.cli.common import EXIT_OK, add_scenario_options, exit_status, load
+from masnet_mj.cli.common import EXIT_OK, add_scenario_options, exit_status, given_overrides, load
+from masnet_mj.scenario import resolve_scenario
 
 
 def add_parser(sub: Any) -> None:
     """The ``compare`` subcommand and its options."""
     compare = sub.add_parser("compare", help="run several scenarios with one seed, side by side")
-    compare.add_argument("scenarios", type=Path, nargs="+", help="scenario TOML files")
+    compare.add_argument(
+        "scenarios", nargs="+", help="scenario TOML files, or shipped scenarios' names"
+    )
     compare.add_argument("--out", type=Path, help="also write each run's files to OUT/<name>/")
     add_scenario_options(compare)
 
@@ -21,25 +24,35 @@ def add_parser(sub: Any) -> None:
 def main(args: argparse.Namespace) -> int:
     """Run the command; returns the exit status."""
     from masnet_mj import stopping
-    from masnet_mj.output import RunFolder, check_distinct, distinct_folders, probe_folder
+    from masnet_mj.output import (
+        RunFolder,
+        check_distinct,
+        distinct_folders,
+        probe_folder,
+        provenance,
+    )
     from masnet_mj.simulation import Simulation
 
     # Validate every file before running any, so a typo in the last one costs no run time.
-    first = load(args.scenarios[0], args)
-    scenarios = [first] + [load(p, args, seed=first.seed) for p in args.scenarios[1:]]
+    paths = [resolve_scenario(given) for given in args.scenarios]
+    first = load(paths[0], args)
+    scenarios = [first] + [load(p, args, seed=first.seed) for p in paths[1:]]
     folders: list[RunFolder | None] = [None] * len(scenarios)
     if args.out is not None:
-        for path in args.scenarios:
+        for path in paths:
             check_distinct(path, args.out, None)
         probe_folder(args.out, "--out")
         # Two scenarios of one name (or one file given twice) get folders of their own.
-        paths = distinct_folders(args.out, [s.name for s in scenarios])
-        folders = [RunFolder(path) for path in paths]
+        record = provenance(given_overrides(args))
+        folders = [
+            RunFolder(folder, record)
+            for folder in distinct_folders(args.out, [s.name for s in scenarios])
+        ]
     rows, status = [], EXIT_OK
     for scenario, folder in zip(scenarios, folders, strict=True):
         sim = Simulation(scenario)
         if folder is not None:
-            folder.begin(sim.n)
+            folder.begin(sim.info)
         result = sim.run(
             observers=[folder] if folder else [],
             progress=True,

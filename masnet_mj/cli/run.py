@@ -16,12 +16,13 @@ from masnet_mj.cli.common import (
     given_overrides,
     load,
 )
+from masnet_mj.scenario import resolve_scenario
 
 
 def add_parser(sub: Any) -> None:
     """The ``run`` subcommand and its options."""
     run = sub.add_parser("run", help="run one scenario headless")
-    run.add_argument("scenario", type=Path, help="scenario TOML file")
+    run.add_argument("scenario", help="scenario TOML file, or a shipped scenario's name")
     run.add_argument("--out", type=Path, help="output folder (default: out/<scenario name>)")
     add_scenario_options(run)
     video_cli.add_video_options(run.add_argument_group("video"))
@@ -46,21 +47,21 @@ def add_parser(sub: Any) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run the command; returns the exit status."""
-    scenario = load(args.scenario, args)
+    scenario = load(resolve_scenario(args.scenario), args)
     out_dir = args.out if args.out is not None else Path("out") / scenario.name
     recording = _check_recording_options(args)
     video_cli.check_video_options(args)
     # Imported after the recording and video options: --render and --video must choose
     # MuJoCo's GL backend before MuJoCo is first imported (by the simulation).
-    from masnet_mj.output import RunFolder, check_distinct, probe_folder
+    from masnet_mj.output import RunFolder, check_distinct, probe_folder, provenance
     from masnet_mj.simulation import Simulation
 
-    check_distinct(args.scenario, out_dir, args.rrd)
+    check_distinct(Path(scenario.path), out_dir, args.rrd)
     probe_folder(out_dir, "--out")
     sim = Simulation(scenario)
     video = video_cli.make_video_writer(args, sim)
-    folder = RunFolder(out_dir)
-    folder.begin(sim.n)
+    folder = RunFolder(out_dir, provenance(given_overrides(args)))
+    folder.begin(sim.info)
     observers: list[Any] = [folder] if video is None else [folder, video]
     failures: list[str | None] = []
     try:

@@ -9,6 +9,7 @@ from masnet_mj.output.paths import (
     probe_file,
     probe_folder,
 )
+from masnet_mj.output.provenance import provenance
 from masnet_mj.output.run_folder import RunFolder, csv_header, write_metrics, write_run
 
 __all__ = [
@@ -22,6 +23,7 @@ __all__ = [
     "json_text",
     "probe_file",
     "probe_folder",
+    "provenance",
     "strict",
     "write_atomic",
     "write_metrics",

@@ -15,7 +15,14 @@ from pathlib import Path
 from masnet_mj.exceptions import OutputError
 
 #: The files a run writes into its folder; a recording may not take one of these names.
-RUN_FILES = ("summary.json", "metrics.csv", "metrics.partial.csv", ".series.partial.f64")
+RUN_FILES = (
+    "summary.json",
+    "metrics.csv",
+    "scenario.toml",
+    "trajectories.npz",
+    "metrics.partial.csv",
+    ".series.partial.f64",
+)
 
 
 def _reason(exc: BaseException) -> str:

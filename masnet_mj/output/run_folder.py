@@ -1,10 +1,15 @@
-"""A run's folder: ``metrics.csv`` and ``summary.json``, streamed while the run goes.
+"""A run's folder, streamed while the run goes.
 
-While the run goes, its rows are appended to ``metrics.partial.csv`` and flushed at least every
-:data:`FLUSH_SECONDS` of wall time, so a run killed outright (SIGKILL, a power cut) leaves its
+It holds ``metrics.csv`` (one row per tick), ``trajectories.npz`` (see
+:mod:`~masnet_mj.output.trajectories`), ``scenario.toml`` (the resolved scenario: every key,
+overrides applied; ``masnet-mj run DIR/scenario.toml`` runs it again) and ``summary.json``
+(with a ``provenance`` entry: version, git commit, overrides).
+
+While the run goes, its rows are appended to ``metrics.partial.csv`` and flushed at least
+every :data:`FLUSH_SECONDS` of wall time, so a run killed outright (SIGKILL, a power cut) leaves its
 rows up to the last flush in a file that says it is partial; the series themselves spill to
-``.series.partial.f64`` so memory stays bounded. At the end ``metrics.csv`` and then
-``summary.json`` are written atomically and the partial files removed. A previous run's
+``.series.partial.f64`` so memory stays bounded. At the end the files are written
+atomically, ``summary.json`` last, and the partial files removed. A previous run's
 ``summary.json`` is removed before anything else, so a folder that holds a ``summary.json``
 holds the ``metrics.csv`` of the same run.
 """
@@ -17,9 +22,13 @@ from typing import IO, Any
 
 from masnet_mj.output.files import csv_cell, json_text, write_atomic
 from masnet_mj.output.paths import inside
+from masnet_mj.output.trajectories import TrajectoryWriter
 from masnet_mj.result import RunResult
-from masnet_mj.tick import TickState
+from masnet_mj.scenario.writer import scenario_toml
+from masnet_mj.tick import RunInfo, TickState
 
+#: A run's result files, in the order a new run removes them (the summary first).
+RESULT_FILES = ("summary.json", "metrics.csv", "scenario.toml", "trajectories.npz")
 #: Longest wall time between two flushes of the partial rows [s].
 FLUSH_SECONDS = 2.0
 
@@ -74,8 +83,10 @@ class RunFolder:
         path: The folder (created by :meth:`begin`).
     """
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, provenance: dict[str, Any] | None = None) -> None:
         self.path = path
+        self.provenance = provenance
+        self._trajectories: TrajectoryWriter | None = None
         self._partial: IO[str] | None = None
         self._pending: list[str] = []
         self._flushed = 0.0
@@ -89,11 +100,13 @@ class RunFolder:
     def partial(self) -> Path:
         return inside(self.path / "metrics.partial.csv", self.path)
 
-    def begin(self, n_robots: int) -> None:
-        """Create the folder, drop a previous run's pair of files, open the partial rows."""
+    def begin(self, info: RunInfo) -> None:
+        """Create the folder, drop a previous run's files, open the partial rows."""
         self.path.mkdir(parents=True, exist_ok=True)
-        for name in ("summary.json", "metrics.csv"):  # the summary first: see the module doc
+        for name in RESULT_FILES:  # the summary first: see the module doc
             inside(self.path / name, self.path).unlink(missing_ok=True)
+        n_robots = info.n_robots
+        self._trajectories = TrajectoryWriter(self.path, info)
         self._partial = open(self.partial, "w", encoding="utf-8", newline="")
         self._partial.write(",".join(csv_header(n_robots)) + "\n")
         self._flushed = time.monotonic()
@@ -102,6 +115,8 @@ class RunFolder:
         """Observe one tick: append its row, flushing every FLUSH_SECONDS."""
         if self._partial is None:
             return
+        if self._trajectories is not None:
+            self._trajectories(state)
         self._pending.append(csv_row(_state_row(state)))
         if time.monotonic() - self._flushed >= FLUSH_SECONDS:
             self._flush()
@@ -125,8 +140,16 @@ class RunFolder:
             self._partial.close()
             self._partial = None
         summary = result.summary()
+        if self.provenance is not None:
+            summary["provenance"] = self.provenance
         write_atomic(
             inside(self.path / "metrics.csv", self.path), lambda h: write_metrics(result, h)
+        )
+        if self._trajectories is not None:
+            self._trajectories.finish()
+        header = "The resolved scenario of this run: masnet-mj run it to reproduce the run."
+        write_atomic(
+            inside(self.path / "scenario.toml", self.path), scenario_toml(result.scenario, header)
         )
         write_atomic(inside(self.path / "summary.json", self.path), json_text(summary))
         self.partial.unlink(missing_ok=True)
@@ -134,8 +157,10 @@ class RunFolder:
         return summary
 
 
-def write_run(result: RunResult, out_dir: Path) -> dict[str, Any]:
-    """Write the files of a run that was not streamed; return the summary."""
-    folder = RunFolder(out_dir)
+def write_run(
+    result: RunResult, out_dir: Path, provenance: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """Write the files of a run that was not streamed (no trajectories); return the summary."""
+    folder = RunFolder(out_dir, provenance)
     out_dir.mkdir(parents=True, exist_ok=True)
     return folder.finish(result)

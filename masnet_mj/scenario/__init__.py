@@ -37,6 +37,8 @@ from masnet_mj.scenario.config import (
     SourceMotion,
 )
 from masnet_mj.scenario.loader import load_scenario, parse_override, scenario_from_dict
+from masnet_mj.scenario.shipped import resolve_scenario, shipped
+from masnet_mj.scenario.writer import scenario_toml
 
 __all__ = [
     "ARENA_SIZE",
@@ -62,5 +64,8 @@ __all__ = [
     "Vec2",
     "load_scenario",
     "parse_override",
+    "resolve_scenario",
     "scenario_from_dict",
+    "scenario_toml",
+    "shipped",
 ]
