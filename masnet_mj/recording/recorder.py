@@ -32,6 +32,10 @@ DEFAULT_HZ = 20.0
 #: A trail gains a vertex once its robot is this far [m] from the previous vertex (half a
 #: hull radius), so a trail grows with the distance travelled, not with the run's length.
 TRAIL_STEP = 0.01
+#: The cells are re-logged once a robot has moved this far [m] since they last were (a tenth
+#: of a hull radius, under the width of a cell's outline), or on the last frame: computing
+#: them is the largest part of a frame.
+CELL_RELOG_DISTANCE = 0.002
 #: Scalar rows are buffered and sent with send_columns once this many have gathered.
 SERIES_FLUSH_ROWS = 40
 
@@ -82,6 +86,7 @@ class Recorder:
         self._trail = np.zeros((self.n, 256, 2))
         self._trail_len = np.zeros(self.n, dtype=int)
         self._trail_logged: np.ndarray | None = None
+        self._cells_positions: np.ndarray | None = None
         self._assignment_logged: np.ndarray | None = None
         self._assignment_seen: np.ndarray | None = None
         self._rows: list[Row] = []
@@ -119,7 +124,7 @@ class Recorder:
         targets = state.targets.positions
         rec.log("arena/targets", points(targets))
         rec.log("arena/target_segments", line_strips(segments(positions, targets)))
-        self.log_cells(state.cells)
+        self.log_cells(state)
         self.log_links(positions, state.temporary_links)
         if self.frames is not None:
             rec.log("camera/top_down", rr.Image(self.frames()).compress(jpeg_quality=85))
@@ -196,14 +201,21 @@ class Recorder:
             "arena/sensors", rr.Points2D.from_fields(class_ids=assignment.astype(np.uint16))
         )
 
-    def log_cells(self, cells: list[np.ndarray] | None) -> None:
-        """Exact Voronoi cells clipped to the arena (None: no diagram, robots coincide).
+    def log_cells(self, state: TickState) -> None:
+        """Exact Voronoi cells clipped to the arena, when a robot moved by CELL_RELOG_DISTANCE.
 
-        Args:
-            cells: Each shape (k, 2) [m].
+        The state's cells are computed only then (:attr:`TickState.cells` is lazy); None, when
+        robots coincide, logs nothing.
         """
+        last = self._cells_positions
+        if last is not None and not state.final:
+            moved = np.max(np.abs(state.positions - last)) if len(last) else 0.0
+            if moved < CELL_RELOG_DISTANCE:
+                return
+        cells = state.cells
         if cells is None:
             return
+        self._cells_positions = state.positions.copy()
         closed = np.concatenate([np.concatenate([cell, cell[:1]]) for cell in cells])
         lengths = np.array([len(cell) + 1 for cell in cells])
         self.rec.log("arena/cells", line_strips(strips(closed, lengths)))
