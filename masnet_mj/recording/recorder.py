@@ -18,7 +18,7 @@ import numpy as np
 import rerun as rr
 
 from masnet_mj.placement import grid_sensors
-from masnet_mj.recording.arrow import line_strips, points, segments, strips
+from masnet_mj.recording.arrow import line_strips, segments, strips
 from masnet_mj.recording.columns import SERIES, Row, columns
 from masnet_mj.recording.static import FIELD_PIXELS, log_static
 from masnet_mj.recording.stream import scenario_document
@@ -38,6 +38,8 @@ TRAIL_STEP = 0.01
 CELL_RELOG_DISTANCE = 0.002
 #: Scalar rows are buffered and sent with send_columns once this many have gathered.
 SERIES_FLUSH_ROWS = 40
+# The point sets sent in columns, in the order of a buffered frame's arrays after (tick, time).
+_POINT_PATHS = ("arena/robots", "arena/sources", "arena/centroids", "arena/targets")
 
 
 class Recorder:
@@ -87,6 +89,7 @@ class Recorder:
         self._trail_len = np.zeros(self.n, dtype=int)
         self._trail_logged: np.ndarray | None = None
         self._cells_positions: np.ndarray | None = None
+        self._points: list[tuple[int, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
         self._assignment_logged: np.ndarray | None = None
         self._assignment_seen: np.ndarray | None = None
         self._rows: list[Row] = []
@@ -118,11 +121,12 @@ class Recorder:
         if state.field is not None:
             self.log_field(state.field)
         self.log_robots(positions)
-        rec.log("arena/sources", points(state.sources))
         self.log_discrete_cells(state.partition.assignment)
-        rec.log("arena/centroids", points(state.partition.centroids))
         targets = state.targets.positions
-        rec.log("arena/targets", points(targets))
+        # The point sets of fixed size go out in columns with the series (see flush_points).
+        self._points.append(
+            (state.tick, state.time, positions, state.sources, state.partition.centroids, targets)
+        )
         rec.log("arena/target_segments", line_strips(segments(positions, targets)))
         self.log_cells(state)
         self.log_links(positions, state.temporary_links)
@@ -142,6 +146,7 @@ class Recorder:
             )
         )
         if len(self._rows) >= SERIES_FLUSH_ROWS:
+            self.flush_points()
             self.flush_series()
 
     def log_field(self, field: FieldSnapshot) -> None:
@@ -167,7 +172,6 @@ class Recorder:
     def log_robots(self, positions: np.ndarray) -> None:
         """Robots coloured by mode (the colours only when a mode changed), and their trails."""
         rec = self.rec
-        rec.log("arena/robots", points(positions))
         if self._modes_logged is None or not np.array_equal(self._modes, self._modes_logged):
             self._modes_logged = self._modes.copy()
             colors = MODE_COLORS[self._modes]
@@ -256,6 +260,28 @@ class Recorder:
     # ----------------------------------------------------------------------------------------
     # Series and closing.
 
+    def flush_points(self) -> None:
+        """Send the buffered positions of robots, sources, centroids and targets in columns.
+
+        Each is one ``send_columns`` call for the buffered frames, where one ``log`` call per
+        frame and entity costs about as much as the whole call: this is most of what makes a
+        recorded run cheap. A frame sent twice (a Ctrl-C between two calls) is the same data at
+        the same time, which the viewer shows once.
+        """
+        frames, self._points = self._points, []
+        if not frames:
+            return
+        indexes = [
+            rr.TimeColumn("tick", sequence=[f[0] for f in frames]),
+            rr.TimeColumn("sim_time", duration=[f[1] for f in frames]),
+        ]
+        for k, path in enumerate(_POINT_PATHS, start=2):
+            arrays: list[np.ndarray] = [f[k] for f in frames]  # type: ignore[misc]
+            batch = rr.Points2D.columns(positions=np.concatenate(arrays)).partition(
+                [len(a) for a in arrays]
+            )
+            self.rec.send_columns(path, indexes=indexes, columns=batch)
+
     def flush_series(self) -> None:
         """Send the buffered scalar rows in columns (one send_columns call per series).
 
@@ -294,6 +320,7 @@ class Recorder:
             are still written.
         """
         try:
+            self.flush_points()
             self.flush_series()
             self.rec.flush()
         except (RuntimeError, OSError) as exc:
