@@ -1,7 +1,8 @@
 """Offscreen frames of the MuJoCo scene from the arena's ``top_down`` camera.
 
-World-side: this module and :mod:`masnet_mj.world` are the only ones that import MuJoCo. It
-renders from a private copy of the state (robot positions and source markers), so taking a
+World-side, beside :mod:`masnet_mj.world` (the safety package also reads the model, through
+mink; the plain-numpy parts never import MuJoCo). It renders from a private copy of the state
+(robot positions and source markers), so taking a
 frame never touches the data the simulation steps.
 
 The OpenGL backend is MuJoCo's: ``MUJOCO_GL`` (``egl`` or ``osmesa`` headless) must be set

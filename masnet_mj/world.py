@@ -1,10 +1,12 @@
 """The MuJoCo world: the arena scene, N attached robots and one mocap marker per source.
 
-The only module that talks to MuJoCo. The scene is built with :class:`mujoco.MjSpec` by
-attaching copies of ``models/robot.xml`` and ``models/source.xml`` to ``models/arena.xml``
-(prefixes ``robot_00/``, ``source_00/``, ... from :mod:`masnet_mj.naming`), compiled once; ids
-and addresses are cached by name. The model files are the one home of the physics (timestep,
-force range); :meth:`World.build` replaces them only when asked.
+The module that builds and steps the scene (the safety package reads the compiled model through
+mink, the camera renders a copy of it; the plain-numpy parts never import MuJoCo). The scene
+is built with :class:`mujoco.MjSpec` by attaching copies of ``models/robot.xml`` and
+``models/source.xml`` to ``models/arena.xml`` (prefixes ``robot_00/``, ``source_00/``, ... from
+:mod:`masnet_mj.naming`), compiled once; ids and addresses are cached by name. The model files
+are the one home of the physics (timestep, force range); :meth:`World.build` replaces them only
+when asked.
 """
 
 from __future__ import annotations
