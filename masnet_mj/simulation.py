@@ -20,7 +20,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from masnet_mj import control, metrics, streams
-from masnet_mj.field import sensor_readings
+from masnet_mj.fields import JobMeter, make_field_model
 from masnet_mj.health import divergence
 from masnet_mj.layout import sensor_positions, start_positions
 from masnet_mj.naming import robot_prefix
@@ -32,7 +32,7 @@ from masnet_mj.scenario import Scenario
 from masnet_mj.series import SeriesAccumulator
 from masnet_mj.sources import SourceMotion, make_source_motion
 from masnet_mj.stopping import StopRequest
-from masnet_mj.tick import FieldSnapshot, RunInfo, TickState
+from masnet_mj.tick import Meter, RunInfo, TickState
 from masnet_mj.world import MESSAGES as _MESSAGES
 from masnet_mj.world import World
 
@@ -72,6 +72,7 @@ class Simulation:
         self.cell_area = s.arena_size**2 / len(self.sensors)
         self.amplitudes = np.array(s.source_amplitudes())
         self.decays = np.array(s.source_decays())
+        self.field_model = make_field_model(s, self.sensors)
         self.policy = make_policy(s)
         self.world = World.build(
             self.start,
@@ -108,6 +109,7 @@ class Simulation:
             why). Every status carries the rows up to where the run stopped.
         """
         episode = self._start()
+        meters = self._meters()
         n_ticks = self.scenario.n_ticks
         series = SeriesAccumulator(self.n, spill=spill)
         bar = _progress(n_ticks, self.scenario.name) if progress else None
@@ -123,6 +125,8 @@ class Simulation:
             for tick in range(n_ticks + 1):
                 state = self._decide(episode, tick, final=tick == n_ticks)
                 series.add(state)
+                for meter in meters:
+                    meter(state)
                 for observe in observers:
                     observe(state)
                 if state.final or end.check(state, stop, self.info):
@@ -142,7 +146,17 @@ class Simulation:
             series.add(self._decide(episode, 0, final=True))
         series.close()
         end.messages = world_messages()[messages_before:]
-        return self._result(series, episode, wall, end)
+        result = self._result(series, episode, wall, end)
+        result.extra.update(self.field_model.summary())
+        for meter in meters:
+            result.extra.update(meter.summary())
+        return result
+
+    def _meters(self) -> list[Meter]:
+        """This run's meters: the job of cleaning when the gas evolves."""
+        if not self.field_model.evolves:
+            return []
+        return [JobMeter(self.n, 1.0 / self.scenario.control.rate)]
 
     def _start(self) -> _Episode:
         """Reset the world to the start state and make the run's fresh random streams."""
@@ -162,9 +176,10 @@ class Simulation:
         )
         # Static sources and noiseless sensors read the same every tick: read once, and let the
         # tracker move only the sensors that change cell.
+        self.field_model.reset(source_start)
         static_readings = None
-        if self._sources_static() and s.sensors.noise_std == 0.0:
-            static_readings = self._read(sources.positions)
+        if self.field_model.static:
+            static_readings = self.field_model.read(sources.positions, None)
             static_readings.flags.writeable = False  # handed to every tick's observers
         return _Episode(
             sources=sources,
@@ -182,14 +197,6 @@ class Simulation:
     def _sources_static(self) -> bool:
         return self.scenario.sources.motion == "static" or self.scenario.sources.speed == 0.0
 
-    def _read(self, sources: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
-        """Sensor readings for the sources at ``sources``; noisy when ``rng`` is given."""
-        s = self.scenario
-        noise = s.sensors.noise_std if rng is not None else 0.0
-        return sensor_readings(
-            self.sensors, sources, self.amplitudes, self.decays, s.field.threshold, noise, rng
-        )
-
     def _decide(self, episode: _Episode, tick: int, final: bool) -> TickState:
         """Sense, partition, choose targets and shape the reference."""
         world, tracker = self.world, episode.tracker
@@ -199,13 +206,12 @@ class Simulation:
             readings = episode.static_readings
             part = tracker.update(positions)
         else:
-            readings = self._read(sources, episode.noise_rng)
+            readings = self.field_model.read(sources, episode.noise_rng)
             part = tracker.update(positions, readings)
         observation = Observation(positions, velocities, part, sources, readings)
         decision = self.policy.decide(observation, episode.policy_rng)
         targets = decision.targets
         reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
-        field_changed = tick == 0 or not self._sources_static()
         return TickState(
             tick=tick,
             # tick / rate rather than the summed physics steps: exact, and the same on replay.
@@ -224,9 +230,10 @@ class Simulation:
             mean_centroid_distance=metrics.mean_centroid_distance(positions, part.centroids),
             min_pair_distance=metrics.min_pair_distance(positions),
             robot_contacts=world.contact_count,
-            field=FieldSnapshot(sources, self.amplitudes, self.decays) if field_changed else None,
+            field=self.field_model.snapshot(sources, tick),
             arena_size=self.scenario.arena_size,
             policy_cells=decision.cells,
+            extra=self.field_model.extra(),
         )
 
     def _act(self, episode: _Episode, state: TickState) -> None:
@@ -243,6 +250,10 @@ class Simulation:
             world.force_limit,
         )
         world.step(force, s.control.substeps)
+        working = np.ones(self.n, dtype=bool)
+        self.field_model.advance(
+            1.0 / s.control.rate, episode.sources.positions, world.positions(), working
+        )
         if not self._sources_static():
             episode.sources.step(1.0 / s.control.rate, world.positions())
             world.set_sources(episode.sources.positions)

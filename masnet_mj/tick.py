@@ -7,8 +7,9 @@ never the simulation's own attributes; they must not modify the arrays.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from dataclasses import field as dataclass_field
 from functools import cached_property
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -46,6 +47,30 @@ class RunInfo:
     def arena_size(self) -> float:
         """Side of the square arena [m]."""
         return self.scenario.arena_size
+
+
+class DensitySample(Protocol):
+    """The gas density as it stands, for observers that draw it (:class:`FieldSnapshot`, or an
+    evolving model's grid)."""
+
+    @property
+    def sources(self) -> np.ndarray:
+        """Source positions. Shape (s, 2) [m]."""
+        ...
+
+    def sample(self, points: np.ndarray) -> np.ndarray:
+        """phi at points, before the sensors' threshold. Shape (k, 2) [m] -> (k,) [density]."""
+        ...
+
+
+class Meter(Protocol):
+    """An observer that sums a run up: called with every tick's state, then asked once."""
+
+    def __call__(self, state: TickState) -> None: ...
+
+    def summary(self) -> dict[str, Any]:
+        """Figures of the whole run, merged into ``summary.json``."""
+        ...
 
 
 class FieldSnapshot(NamedTuple):
@@ -108,9 +133,11 @@ class TickState:
     mean_centroid_distance: float
     min_pair_distance: float
     robot_contacts: int
-    field: FieldSnapshot | None
+    field: DensitySample | None
     arena_size: float
     policy_cells: list[np.ndarray] | None = None
+    #: Further per-tick figures by name (the field model's, the faults'), e.g. ``gas_remaining``.
+    extra: dict[str, float] = dataclass_field(default_factory=dict)
 
     @cached_property
     def cells(self) -> list[np.ndarray] | None:

@@ -204,6 +204,36 @@ BAD = [
         "PolicyConfig",
         "must be at most 1, got 1.5",
     ),
+    ({"gas.spray_rate": -1}, "gas.spray_rate", "GasConfig", "must be non-negative, got -1.0"),
+    (
+        {"gas.model": "fancy"},
+        "gas.model",
+        "GasConfig",
+        "unknown value 'fancy'. Available: analytic, neutralization",
+    ),
+    (
+        {"gas.model": "neutralization", "sensors.layout": "random"},
+        "sensors.layout",
+        "Scenario",
+        "must be 'grid' with gas.model = 'neutralization'",
+    ),
+    # The explicit step's stability: D = 0.01 m^2/s on a 0.01 m grid at 50 Hz is 4 D dt/h^2 = 8.
+    (
+        {"gas.model": "neutralization", "gas.diffusion": 0.01},
+        "gas.diffusion",
+        "Scenario",
+        "the explicit gas step is unstable: 4 D dt / h^2 + (|wx| + |wy|) dt / h = 8 > 1 "
+        "(dt = 1/control.rate = 0.02 s, h = 0.01 m); lower gas.diffusion or gas.wind, or raise "
+        "control.rate",
+    ),
+    (
+        {"gas.model": "neutralization", "gas.wind": (0.3, 0.3)},
+        "gas.wind",
+        "Scenario",
+        "the explicit gas step is unstable: 4 D dt / h^2 + (|wx| + |wy|) dt / h = 1.2 > 1 "
+        "(dt = 1/control.rate = 0.02 s, h = 0.01 m); lower gas.diffusion or gas.wind, or raise "
+        "control.rate",
+    ),
 ]
 IDS = [f"{key}:{reason[:30]}" for _, key, _, reason in BAD]
 

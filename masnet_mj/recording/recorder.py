@@ -25,7 +25,7 @@ from masnet_mj.recording.stream import scenario_document
 from masnet_mj.recording.styles import MODE_COLORS, Z_FIELD, heat_colors
 
 if TYPE_CHECKING:
-    from masnet_mj.tick import FieldSnapshot, RunInfo, TickState
+    from masnet_mj.tick import DensitySample, RunInfo, TickState
 
 #: Default logging rate [Hz of simulated time].
 DEFAULT_HZ = 20.0
@@ -139,20 +139,26 @@ class Recorder:
         if len(self._rows) >= SERIES_FLUSH_ROWS:
             self.flush_series()
 
-    def log_field(self, field: FieldSnapshot) -> None:
-        """Re-log the heat map if a source moved by a pixel since the last one."""
+    def log_field(self, field: DensitySample) -> None:
+        """Re-log the heat map if a source moved by a pixel since the last one, or the gas
+        evolves (``gas.model = "neutralization"``)."""
         sources = field.sources
-        moved = self._field_sources is None or bool(
-            np.max(np.linalg.norm(sources - self._field_sources, axis=1))
-            >= self._field_relog_distance
+        moved = (
+            getattr(field, "evolving", False)
+            or self._field_sources is None
+            or bool(
+                np.max(np.linalg.norm(sources - self._field_sources, axis=1))
+                >= self._field_relog_distance
+            )
         )
         if not moved:
             return
         self._field_sources = sources.copy()
         phi = field.sample(self._pixels)
-        if self._field_vmax is None:
-            # A fixed scale for the whole run, so colours compare across time.
-            self._field_vmax = float(phi.max())
+        if self._field_vmax is None or getattr(field, "evolving", False):
+            # A fixed scale for the whole run, so colours compare across time (a gas that
+            # leaks from nothing raises it to the most seen so far).
+            self._field_vmax = max(self._field_vmax or 0.0, float(phi.max()))
         image = heat_colors(phi, self.threshold, self._field_vmax)
         self.rec.log(
             "arena/field",

@@ -17,6 +17,7 @@ range), :mod:`.checks` (checks across keys), :mod:`.config` (the dataclasses), :
 
 from masnet_mj.scenario.arena import ARENA_SIZE, ROBOT_RADIUS, Vec2
 from masnet_mj.scenario.config import (
+    GAS_MODELS,
     GRAPHS,
     PAPER_SOURCES,
     SAFETY_MODES,
@@ -25,6 +26,7 @@ from masnet_mj.scenario.config import (
     SOURCE_MOTIONS,
     ControlConfig,
     FieldConfig,
+    GasConfig,
     Graph,
     PolicyConfig,
     RobotConfig,
@@ -42,6 +44,7 @@ from masnet_mj.scenario.writer import scenario_toml
 
 __all__ = [
     "ARENA_SIZE",
+    "GAS_MODELS",
     "GRAPHS",
     "PAPER_SOURCES",
     "ROBOT_RADIUS",
@@ -51,6 +54,7 @@ __all__ = [
     "SOURCE_MOTIONS",
     "ControlConfig",
     "FieldConfig",
+    "GasConfig",
     "Graph",
     "PolicyConfig",
     "RobotConfig",

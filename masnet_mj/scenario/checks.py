@@ -161,6 +161,29 @@ def check_scenario(s: Scenario) -> None:
         )
 
 
+def check_gas(s: Scenario) -> None:
+    """The evolving gas lives on the sensor grid, and its explicit step is stable."""
+    g = s.gas
+    if g.model == "analytic":
+        return
+    if s.sensors.layout != "grid":
+        _fail(s, "sensors.layout", f"must be 'grid' with gas.model = {g.model!r}", ("gas.model",))
+    dt = 1.0 / s.control.rate
+    h = s.arena_size / max(s.sensors.grid)
+    # masnet_mj.fields.gas_grid.stability_number, not imported: scenarios import no models.
+    number = 4.0 * g.diffusion * dt / h**2 + (abs(g.wind[0]) + abs(g.wind[1])) * dt / h
+    if number > 1.0:
+        key = "gas.wind" if g.wind != (0.0, 0.0) else "gas.diffusion"
+        _fail(
+            s,
+            key,
+            f"the explicit gas step is unstable: 4 D dt / h^2 + (|wx| + |wy|) dt / h = "
+            f"{number:.3g} > 1 (dt = 1/control.rate = {dt:g} s, h = {h:g} m); lower "
+            f"gas.diffusion or gas.wind, or raise control.rate",
+            ("gas.diffusion", "gas.wind", "control.rate", "sensors.grid"),
+        )
+
+
 def _whole_multiple(ratio: float) -> bool:
     # The ratio of decimal inputs is whole only up to rounding, hence the relative tolerance.
     return ratio >= 1 - 1e-9 and abs(ratio - round(ratio)) <= 1e-6 * ratio

@@ -18,6 +18,7 @@ from masnet_mj.model_files import physics
 from masnet_mj.scenario.arena import ARENA_SIZE, Vec2, hull_region
 from masnet_mj.scenario.checks import (
     check_control,
+    check_gas,
     check_policy,
     check_robots,
     check_scenario,
@@ -30,11 +31,14 @@ SensorLayout = Literal["grid", "random"]
 SourceMotion = Literal["static", "drift", "evasive"]
 Graph = Literal["ba", "complete"]
 SafetyMode = Literal["none", "mink"]
+GasModel = Literal["analytic", "neutralization"]
+GasInitial = Literal["plumes", "empty"]
 
 SENSOR_LAYOUTS: tuple[str, ...] = typing.get_args(SensorLayout)
 SOURCE_MOTIONS: tuple[str, ...] = typing.get_args(SourceMotion)
 GRAPHS: tuple[str, ...] = typing.get_args(Graph)
 SAFETY_MODES: tuple[str, ...] = typing.get_args(SafetyMode)
+GAS_MODELS: tuple[str, ...] = typing.get_args(GasModel)
 
 PAPER_SOURCES = ((0.3, 0.3), (0.3, 0.7), (0.7, 0.3), (0.7, 0.7))
 
@@ -183,6 +187,38 @@ class SafetyConfig:
 
 
 @dataclass(frozen=True)
+class GasConfig:
+    """How the gas evolves (``docs/mission.md``): the paper's fixed plumes (``analytic``), or a
+    density on the sensor grid that leaks, spreads, decays and is sprayed (``neutralization``)."""
+
+    SECTION: ClassVar[str] = "gas"
+
+    model: GasModel = "analytic"
+    initial: GasInitial = field(
+        default="plumes", metadata=meta(doc="gas at t = 0: the [field] plumes, or none")
+    )
+    leak_rate: float = field(
+        default=0.0, metadata=meta(nonneg=True, doc="[density/s] peak of each source's leak")
+    )
+    leak_until: float | None = field(
+        default=None, metadata=meta(nonneg=True, doc="[s] the leak stops; unset: never")
+    )
+    diffusion: float = field(default=0.0, metadata=meta(nonneg=True, doc="D [m^2/s]"))
+    wind: tuple[float, float] = field(default=(0.0, 0.0), metadata=meta(doc="[m/s]"))
+    decay_rate: float = field(default=0.0, metadata=meta(nonneg=True, doc="[1/s]"))
+    spray_rate: float = field(
+        default=0.01, metadata=meta(nonneg=True, doc="[density m^2/s] per robot")
+    )
+    spray_radius: float = field(default=0.05, metadata=meta(positive=True, doc="[m]"))
+    tank: float | None = field(
+        default=None, metadata=meta(positive=True, doc="[density m^2] per robot; unset: no limit")
+    )
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.SECTION)
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A whole scenario, validated. ``path`` is where it was read from (for messages)."""
 
@@ -197,11 +233,13 @@ class Scenario:
     control: ControlConfig = dataclasses.field(default_factory=ControlConfig)
     policy: PolicyConfig = dataclasses.field(default_factory=PolicyConfig)
     safety: SafetyConfig = dataclasses.field(default_factory=SafetyConfig)
+    gas: GasConfig = dataclasses.field(default_factory=GasConfig)
     path: str = dataclasses.field(default="<defaults>", metadata={"internal": True})
 
     def __post_init__(self) -> None:
         check_fields(self)
         check_scenario(self)
+        check_gas(self)
         check_limits(self)
 
     @property
