@@ -20,11 +20,17 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from masnet_mj import control, metrics, streams
+from masnet_mj.faults import (
+    FaultSchedule,
+    RecoveryMeter,
+    partition_working,
+    remove_from_collisions,
+)
 from masnet_mj.fields import JobMeter, make_field_model
 from masnet_mj.health import divergence
 from masnet_mj.layout import sensor_positions, start_positions
 from masnet_mj.naming import robot_prefix
-from masnet_mj.partition import PartitionTracker
+from masnet_mj.partition import Partition, PartitionTracker
 from masnet_mj.policies import Observation, make_policy
 from masnet_mj.result import RunResult
 from masnet_mj.safety import MinkSafety, PassThrough, ReferenceFilter
@@ -51,6 +57,10 @@ class _Episode(NamedTuple):
     tracker: PartitionTracker
     #: Readings that never change (static sources, noiseless sensors), else None.
     static_readings: np.ndarray | None
+    #: The scheduled faults and the fleet's state, or None when the scenario has none.
+    faults: FaultSchedule | None
+    #: The partition tracker of the working robots, when faults changed them (key "tracker").
+    trackers: dict[str, PartitionTracker]
 
 
 class Simulation:
@@ -109,7 +119,7 @@ class Simulation:
             why). Every status carries the rows up to where the run stopped.
         """
         episode = self._start()
-        meters = self._meters()
+        meters = self._meters(episode)
         n_ticks = self.scenario.n_ticks
         series = SeriesAccumulator(self.n, spill=spill)
         bar = _progress(n_ticks, self.scenario.name) if progress else None
@@ -152,11 +162,14 @@ class Simulation:
             result.extra.update(meter.summary())
         return result
 
-    def _meters(self) -> list[Meter]:
-        """This run's meters: the job of cleaning when the gas evolves."""
-        if not self.field_model.evolves:
-            return []
-        return [JobMeter(self.n, 1.0 / self.scenario.control.rate)]
+    def _meters(self, episode: _Episode) -> list[Meter]:
+        """This run's meters: the job of cleaning when the gas evolves, recovery from faults."""
+        meters: list[Meter] = []
+        if self.field_model.evolves:
+            meters.append(JobMeter(self.n, 1.0 / self.scenario.control.rate))
+        if episode.faults is not None:
+            meters.append(RecoveryMeter(episode.faults))
+        return meters
 
     def _start(self) -> _Episode:
         """Reset the world to the start state and make the run's fresh random streams."""
@@ -178,7 +191,7 @@ class Simulation:
         # tracker move only the sensors that change cell.
         self.field_model.reset(source_start)
         static_readings = None
-        if self.field_model.static:
+        if self.field_model.static and not s.faults:
             static_readings = self.field_model.read(sources.positions, None)
             static_readings.flags.writeable = False  # handed to every tick's observers
         return _Episode(
@@ -192,6 +205,12 @@ class Simulation:
                 origin=(s.arena_size / 2, s.arena_size / 2),
             ),
             static_readings=static_readings,
+            faults=FaultSchedule(
+                s.faults, self.n, len(self.sensors), streams.stream(s.seed, streams.FAULTS)
+            )
+            if s.faults
+            else None,
+            trackers={},
         )
 
     def _sources_static(self) -> bool:
@@ -199,15 +218,10 @@ class Simulation:
 
     def _decide(self, episode: _Episode, tick: int, final: bool) -> TickState:
         """Sense, partition, choose targets and shape the reference."""
-        world, tracker = self.world, episode.tracker
+        world = self.world
         positions, velocities = world.positions(), world.velocities()
         sources = episode.sources.positions.copy()
-        if episode.static_readings is not None:
-            readings = episode.static_readings
-            part = tracker.update(positions)
-        else:
-            readings = self.field_model.read(sources, episode.noise_rng)
-            part = tracker.update(positions, readings)
+        readings, part, h1, h2 = self._sense(episode, tick, positions, sources)
         observation = Observation(positions, velocities, part, sources, readings)
         decision = self.policy.decide(observation, episode.policy_rng)
         targets = decision.targets
@@ -225,8 +239,8 @@ class Simulation:
             targets=targets,
             reference=reference,
             temporary_links=decision.temporary_links,
-            h1=tracker.information_uncertainty(positions),
-            h2=metrics.workload_imbalance(part.masses),
+            h1=h1,
+            h2=h2,
             mean_centroid_distance=metrics.mean_centroid_distance(positions, part.centroids),
             min_pair_distance=metrics.min_pair_distance(positions),
             robot_contacts=world.contact_count,
@@ -235,6 +249,36 @@ class Simulation:
             policy_cells=decision.cells,
             extra=self.field_model.extra(),
         )
+
+    def _sense(
+        self, episode: _Episode, tick: int, positions: np.ndarray, sources: np.ndarray
+    ) -> tuple[np.ndarray, Partition, float, float]:
+        """Faults due, readings, the partition, H1 and H2 (over the working robots)."""
+        tracker, faults = episode.tracker, episode.faults
+        if faults is None:
+            readings = episode.static_readings
+            if readings is None:
+                readings = self.field_model.read(sources, episode.noise_rng)
+                part = tracker.update(positions, readings)
+            else:
+                part = tracker.update(positions)
+            h1 = tracker.information_uncertainty(positions)
+            return readings, part, h1, metrics.workload_imbalance(part.masses)
+        readings = self.field_model.read(sources, episode.noise_rng)
+        if faults.apply(tick / self.scenario.control.rate):
+            for robot in faults.removed:
+                remove_from_collisions(self.world, robot)
+            episode.trackers["tracker"] = self._tracker()
+        tracker = episode.trackers.get("tracker", tracker)
+        # A dropped sensor reads 0: it adds no workload and no weight to any centroid.
+        readings = np.where(faults.reporting, readings, 0.0)
+        part = partition_working(tracker, positions, faults.working, readings)
+        h1 = tracker.information_uncertainty(positions[faults.working])
+        return readings, part, h1, metrics.workload_imbalance(part.masses[faults.working])
+
+    def _tracker(self) -> PartitionTracker:
+        size = self.scenario.arena_size
+        return PartitionTracker(self.sensors, self.cell_area, origin=(size / 2, size / 2))
 
     def _act(self, episode: _Episode, state: TickState) -> None:
         """PD force toward the reference, the physics steps of one tick, then the sources."""
@@ -249,8 +293,10 @@ class Simulation:
             world.masses,
             world.force_limit,
         )
+        working = np.ones(self.n, dtype=bool) if episode.faults is None else episode.faults.working
+        # A failed robot's motors stop.
+        force = np.where(working[:, None], force, 0.0)
         world.step(force, s.control.substeps)
-        working = np.ones(self.n, dtype=bool)
         self.field_model.advance(
             1.0 / s.control.rate, episode.sources.positions, world.positions(), working
         )

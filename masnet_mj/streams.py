@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-ROBOTS, SENSORS, NOISE, SOURCES, POLICY = range(5)
+ROBOTS, SENSORS, NOISE, SOURCES, POLICY, FAULTS = range(6)
 
 
 def stream(seed: int, concern: int) -> np.random.Generator:

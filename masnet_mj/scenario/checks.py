@@ -184,6 +184,19 @@ def check_gas(s: Scenario) -> None:
         )
 
 
+def check_faults(s: Scenario) -> None:
+    """Each fault that names a robot names one of the scenario's."""
+    for i, fault in enumerate(s.faults):
+        if fault.robot is not None and fault.robot >= s.robots.count:
+            _fail(
+                s,
+                f"faults[{i}].robot",
+                f"is {fault.robot}, but there are {s.robots.count} robots (0 to "
+                f"{s.robots.count - 1})",
+                ("robots.count",),
+            )
+
+
 def _whole_multiple(ratio: float) -> bool:
     # The ratio of decimal inputs is whole only up to rounding, hence the relative tolerance.
     return ratio >= 1 - 1e-9 and abs(ratio - round(ratio)) <= 1e-6 * ratio

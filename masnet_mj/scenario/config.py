@@ -18,12 +18,14 @@ from masnet_mj.model_files import physics
 from masnet_mj.scenario.arena import ARENA_SIZE, Vec2, hull_region
 from masnet_mj.scenario.checks import (
     check_control,
+    check_faults,
     check_gas,
     check_policy,
     check_robots,
     check_scenario,
     check_sources,
 )
+from masnet_mj.scenario.fault_config import FaultConfig, faults_from
 from masnet_mj.scenario.limits import check_limits
 from masnet_mj.scenario.values import check_fields, meta
 
@@ -234,12 +236,17 @@ class Scenario:
     policy: PolicyConfig = dataclasses.field(default_factory=PolicyConfig)
     safety: SafetyConfig = dataclasses.field(default_factory=SafetyConfig)
     gas: GasConfig = dataclasses.field(default_factory=GasConfig)
+    faults: tuple[FaultConfig, ...] = dataclasses.field(
+        default=(), metadata=meta(empty_ok=True, doc="[[faults]] tables, docs/mission.md")
+    )
     path: str = dataclasses.field(default="<defaults>", metadata={"internal": True})
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "faults", faults_from(self.faults, type(self).__name__))
         check_fields(self)
         check_scenario(self)
         check_gas(self)
+        check_faults(self)
         check_limits(self)
 
     @property

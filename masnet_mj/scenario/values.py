@@ -41,6 +41,7 @@ def meta(
     in_arena: bool = False,
     policy: bool = False,
     plain_name: bool = False,
+    empty_ok: bool = False,
     doc: str = "",
 ) -> dict[str, Any]:
     """Field metadata read by :func:`check_fields`.
@@ -52,6 +53,7 @@ def meta(
         in_arena: Each point (x, y) must lie in the arena [0, ARENA_SIZE]^2.
         policy: The string must name a registered policy.
         plain_name: The string must be a plain file name (it names the output folder).
+        empty_ok: A list may be empty (``faults``).
         doc: Meaning and unit, for readers of the schema.
     """
     return {
@@ -61,6 +63,7 @@ def meta(
         "in_arena": in_arena,
         "policy": policy,
         "plain_name": plain_name,
+        "empty_ok": empty_ok,
         "doc": doc,
     }
 
@@ -104,6 +107,10 @@ def coerce(value: Any, tp: Any, meta: Any, source: str, key: str) -> Any:
         return _coerce_tuple(value, tp, meta, source, key)
     if origin is Literal:
         return _coerce_choice(value, typing.get_args(tp), source, key)
+    if tp is bool:
+        if not isinstance(value, bool):
+            _fail(source, key, f"must be a boolean, got {describe(value)}")
+        return value
     if tp is float:
         return _coerce_float(value, meta, source, key)
     if tp is int:
@@ -126,7 +133,7 @@ def _coerce_tuple(value: Any, tp: Any, meta: Any, source: str, key: str) -> tupl
     if not isinstance(value, list | tuple):
         _fail(source, key, f"must be {type_name(tp)}, got {describe(value)}")
     if len(args) == 2 and args[1] is Ellipsis:
-        if not value:
+        if not value and not meta.get("empty_ok"):
             _fail(source, key, "must not be empty")
         item_types = (args[0],) * len(value)
     else:

@@ -33,7 +33,13 @@ def scenario_toml(scenario: Scenario, header: str = "") -> str:
     tables: list[str] = []
     for fld in public_fields(Scenario):
         value = getattr(scenario, fld.name)
-        if fld.name in SECTIONS:
+        if fld.name == "faults":
+            for fault in value:
+                tables.append("\n[[faults]]")
+                tables.extend(
+                    _line(f.name, getattr(fault, f.name)) for f in public_fields(type(fault))
+                )
+        elif fld.name in SECTIONS:
             tables.append(f"\n[{fld.name}]")
             for sub in public_fields(type(value)):
                 tables.append(_line(sub.name, getattr(value, sub.name)))

@@ -1,0 +1,165 @@
+"""Faults as scheduled events: robots that fail or join, sensors that drop out.
+
+A :class:`FaultSchedule` holds the scenario's ``[[faults]]`` and the fleet's state: which robots
+work and which sensors report. The loop asks it once per tick, before sensing, to apply the
+events that are due (:meth:`FaultSchedule.apply`); the partition is then built on the working
+robots only (:func:`partition_working`), so a failed robot's sensors report to the nearest
+working robot, a failed robot has zero workload and H2 is taken over the working robots.
+:class:`RecoveryMeter` measures H1/H2 right after each event and the time until H2 is back
+within ``recovery_factor`` of its level before it. Plain numpy, but for
+:func:`remove_from_collisions`, the one function that touches the MuJoCo model.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from masnet_mj.partition import Partition
+
+if TYPE_CHECKING:
+    from masnet_mj.partition import PartitionTracker
+    from masnet_mj.scenario.fault_config import FaultConfig
+    from masnet_mj.tick import TickState
+    from masnet_mj.world import World
+
+
+class FaultSchedule:
+    """The scenario's faults and the fleet's state between them.
+
+    Args:
+        faults: The events, in any order.
+        n_robots: Robots.
+        n_sensors: Sensors.
+        rng: The faults' own random stream (:data:`masnet_mj.streams.FAULTS`).
+    """
+
+    def __init__(
+        self,
+        faults: tuple[FaultConfig, ...],
+        n_robots: int,
+        n_sensors: int,
+        rng: np.random.Generator,
+    ) -> None:
+        self.pending = sorted(faults, key=lambda f: f.time)
+        self.working = np.ones(n_robots, dtype=bool)
+        # A robot that joins later waits, motors off, until it does.
+        for fault in faults:
+            if fault.kind == "robot_joins":
+                self.working[fault.robot] = False
+        self.reporting = np.ones(n_sensors, dtype=bool)
+        self.removed: list[int] = []
+        self.link_failure = 0.0
+        self.rng = rng
+        self.applied: list[FaultConfig] = []
+
+    def apply(self, time: float) -> list[FaultConfig]:
+        """Apply the events due by ``time`` [s]; return them (empty when none was due)."""
+        due = []
+        while self.pending and self.pending[0].time <= time + 1e-9:
+            fault = self.pending.pop(0)
+            self._apply(fault)
+            due.append(fault)
+        self.applied.extend(due)
+        return due
+
+    def _apply(self, fault: FaultConfig) -> None:
+        if fault.kind == "robot_fails":
+            self.working[fault.robot] = False
+            if fault.remove:
+                self.removed.append(int(fault.robot))  # type: ignore[arg-type]
+        elif fault.kind == "robot_joins":
+            self.working[fault.robot] = True
+        elif fault.kind == "sensors_drop":
+            alive = np.flatnonzero(self.reporting)
+            n_drop = round(fault.fraction * len(alive))
+            self.reporting[self.rng.choice(alive, size=n_drop, replace=False)] = False
+        else:  # links_fail
+            self.link_failure = fault.probability
+
+    def links_up(self, n: int) -> np.ndarray:
+        """This tick's working links: each fails with the current probability. Shape (n, n)."""
+        up = self.rng.random((n, n)) >= self.link_failure
+        up = np.triu(up, 1)
+        return up | up.T | np.eye(n, dtype=bool)
+
+
+def partition_working(
+    tracker: PartitionTracker,
+    positions: np.ndarray,
+    working: np.ndarray,
+    readings: np.ndarray | None,
+) -> Partition:
+    """The partition on the working robots only, mapped back to all robots.
+
+    Args:
+        tracker: A tracker built for the working robots (``working.sum()`` of them).
+        positions: All robots. Shape (n, 2) [m].
+        working: Shape (n,) bool.
+        readings: This tick's readings, or None when the tracker's are static. Shape (m,).
+
+    Returns:
+        Assignment to robot indices among all n; a failed robot has workload 0 and its own
+        position as centroid.
+    """
+    index = np.flatnonzero(working)
+    if readings is None:
+        part = tracker.update(positions[index])
+    else:
+        part = tracker.update(positions[index], readings)
+    masses = np.zeros(len(positions))
+    masses[index] = part.masses
+    centroids = positions.copy()
+    centroids[index] = part.centroids
+    return Partition(assignment=index[part.assignment], masses=masses, centroids=centroids)
+
+
+def remove_from_collisions(world: World, robot: int) -> None:
+    """A removed robot collides with nothing from now on (its hull's contype and conaffinity 0)."""
+    geom = world.hull_geom_ids[robot]
+    world.model.geom_contype[geom] = 0
+    world.model.geom_conaffinity[geom] = 0
+
+
+class RecoveryMeter:
+    """H1/H2 right after each fault event, and the time until H2 recovers.
+
+    Args:
+        schedule: The run's schedule (its ``applied`` events are read as they happen).
+    """
+
+    def __init__(self, schedule: FaultSchedule) -> None:
+        self.schedule = schedule
+        self.seen = 0
+        self.h2_before = float("nan")
+        self.events: list[dict[str, Any]] = []
+        self.open: list[tuple[dict[str, Any], float]] = []
+
+    def __call__(self, state: TickState) -> None:
+        for fault in self.schedule.applied[self.seen :]:
+            event: dict[str, Any] = {
+                "kind": fault.kind,
+                "time": state.time,
+                "h1_after": state.h1,
+                "h2_after": state.h2,
+                "h2_before": self.h2_before,
+                "recovery_factor": fault.recovery_factor,
+                "recovery_time": None,
+            }
+            self.events.append(event)
+            self.open.append((event, fault.recovery_factor * self.h2_before))
+        self.seen = len(self.schedule.applied)
+        still = []
+        for event, level in self.open:
+            if state.h2 <= level:
+                event["recovery_time"] = state.time - float(event["time"])
+            else:
+                still.append((event, level))
+        self.open = still
+        self.h2_before = state.h2
+
+    def summary(self) -> dict[str, Any]:
+        """``fault_events``: per event, H1/H2 after, H2 before, and ``recovery_time`` [s] until
+        H2 <= recovery_factor x H2 before (None: not by the end)."""
+        return {"fault_events": self.events}

@@ -1,0 +1,78 @@
+"""Faults: failed robots' sensors go to working robots, the rest re-balance and re-cover."""
+
+import numpy as np
+import pytest
+
+from masnet_mj.exceptions import ScenarioError
+from masnet_mj.faults import FaultSchedule, partition_working
+from masnet_mj.partition import PartitionTracker
+from masnet_mj.scenario import load_scenario
+from masnet_mj.scenario.fault_config import FaultConfig
+from masnet_mj.simulation import Simulation
+
+FAIL_TWO = [
+    "faults=[{kind='robot_fails', time=15.0, robot=3}, {kind='robot_fails', time=15.0, robot=7}]"
+]
+
+
+def _run(algorithm, overrides, duration=30.0):
+    s = load_scenario(
+        "scenarios/paper-static-consensus.toml",
+        [f"policy.algorithm={algorithm}", "safety.mode=none", *overrides],
+        duration=duration,
+    )
+    states = []
+    result = Simulation(s).run(observers=[states.append])
+    return result.summary(), states
+
+
+def test_a_failed_robots_sensors_all_go_to_working_robots():
+    rng = np.random.default_rng(0)
+    sensors, robots = rng.uniform(0, 1, (500, 2)), rng.uniform(0, 1, (6, 2))
+    working = np.array([True, False, True, True, False, True])
+    tracker = PartitionTracker(sensors, 1.0 / 500)
+    part = partition_working(tracker, robots, working, np.ones(500))
+    assert set(np.unique(part.assignment)) <= {0, 2, 3, 5}
+    assert part.masses[~working].tolist() == [0.0, 0.0]
+    nearest = np.flatnonzero(working)[
+        np.argmin(np.linalg.norm(sensors[:, None] - robots[working][None], axis=2), axis=1)
+    ]
+    assert np.array_equal(part.assignment, nearest)
+
+
+def test_sensor_dropout_drops_the_fraction_from_its_own_stream():
+    fault = FaultConfig(kind="sensors_drop", time=1.0, fraction=0.3)
+    schedule = FaultSchedule((fault,), 4, 1000, np.random.default_rng(1))
+    assert schedule.apply(0.5) == []
+    assert schedule.apply(1.0) == [fault]
+    assert int(schedule.reporting.sum()) == 700
+
+
+def test_a_robot_fault_needs_a_robot():
+    with pytest.raises(ScenarioError) as info:
+        FaultConfig(kind="robot_fails", time=1.0)
+    assert str(info.value) == "FaultConfig: faults.robot: is required with kind = 'robot_fails'"
+
+
+def test_consensus_rebalances_the_remaining_ten():
+    summary, states = _run("consensus", FAIL_TWO)
+    last = states[-1]
+    assert not np.isin(last.partition.assignment, [3, 7]).any()
+    event = summary["fault_events"][0]
+    assert event["time"] == 15.0
+    assert event["recovery_time"] is not None
+    assert last.h2 <= event["recovery_factor"] * event["h2_before"]
+
+
+def test_cvt_recovers_the_hole():
+    summary, states = _run("cvt", FAIL_TWO)
+    event = summary["fault_events"][0]
+    # The hole raises H1; the ten left spread out and lower it again.
+    assert event["h1_after"] > states[749].h1
+    assert states[-1].h1 < 0.9 * event["h1_after"]
+    assert states[-1].mean_centroid_distance < 0.01
+
+
+def test_thirty_percent_sensor_dropout_still_converges():
+    _, states = _run("cvt", ["faults=[{kind='sensors_drop', time=0.0, fraction=0.3}]"], 20.0)
+    assert states[-1].mean_centroid_distance < 0.01
