@@ -16,10 +16,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from masnet_mj import streams
 from masnet_mj.partition import Partition
 
 if TYPE_CHECKING:
     from masnet_mj.partition import PartitionTracker
+    from masnet_mj.scenario import Scenario
     from masnet_mj.scenario.fault_config import FaultConfig
     from masnet_mj.tick import TickState
     from masnet_mj.world import World
@@ -53,6 +55,14 @@ class FaultSchedule:
         self.link_failure = 0.0
         self.rng = rng
         self.applied: list[FaultConfig] = []
+
+    @classmethod
+    def of(cls, scenario: Scenario, n_sensors: int) -> FaultSchedule | None:
+        """The scenario's schedule, or None when it has no faults."""
+        s = scenario
+        if not s.faults:
+            return None
+        return cls(s.faults, s.robots.count, n_sensors, streams.stream(s.seed, streams.FAULTS))
 
     def apply(self, time: float) -> list[FaultConfig]:
         """Apply the events due by ``time`` [s]; return them (empty when none was due)."""

@@ -57,9 +57,8 @@ class _Episode(NamedTuple):
     tracker: PartitionTracker
     #: Readings that never change (static sources, noiseless sensors), else None.
     static_readings: np.ndarray | None
-    #: The scheduled faults and the fleet's state, or None when the scenario has none.
+    #: The faults and the fleet state (None: no faults); "tracker": the working robots' one.
     faults: FaultSchedule | None
-    #: The partition tracker of the working robots, when faults changed them (key "tracker").
     trackers: dict[str, PartitionTracker]
 
 
@@ -156,11 +155,7 @@ class Simulation:
             series.add(self._decide(episode, 0, final=True))
         series.close()
         end.messages = world_messages()[messages_before:]
-        result = self._result(series, episode, wall, end)
-        result.extra.update(self.field_model.summary())
-        for meter in meters:
-            result.extra.update(meter.summary())
-        return result
+        return self._result(series, episode, wall, end, meters)
 
     def _meters(self, episode: _Episode) -> list[Meter]:
         """This run's meters: the job of cleaning when the gas evolves, recovery from faults."""
@@ -205,11 +200,7 @@ class Simulation:
                 origin=(s.arena_size / 2, s.arena_size / 2),
             ),
             static_readings=static_readings,
-            faults=FaultSchedule(
-                s.faults, self.n, len(self.sensors), streams.stream(s.seed, streams.FAULTS)
-            )
-            if s.faults
-            else None,
+            faults=FaultSchedule.of(s, len(self.sensors)),
             trackers={},
         )
 
@@ -277,8 +268,8 @@ class Simulation:
         return readings, part, h1, metrics.workload_imbalance(part.masses[faults.working])
 
     def _tracker(self) -> PartitionTracker:
-        size = self.scenario.arena_size
-        return PartitionTracker(self.sensors, self.cell_area, origin=(size / 2, size / 2))
+        origin = (self.scenario.arena_size / 2,) * 2
+        return PartitionTracker(self.sensors, self.cell_area, origin=origin)
 
     def _act(self, episode: _Episode, state: TickState) -> None:
         """PD force toward the reference, the physics steps of one tick, then the sources."""
@@ -305,12 +296,20 @@ class Simulation:
             world.set_sources(episode.sources.positions)
 
     def _result(
-        self, series: SeriesAccumulator, episode: _Episode, wall: float, end: _End
+        self,
+        series: SeriesAccumulator,
+        episode: _Episode,
+        wall: float,
+        end: _End,
+        meters: Sequence[Meter] = (),
     ) -> RunResult:
         # The final measurement's decision is never acted on: its solve is not counted.
         acted = slice(0, max(0, len(series) - 1))
         solve_ms = series.column("safety_solve_ms")[acted]
         pair = series.column("min_pair_distance")
+        extra = self.field_model.summary()
+        for meter in meters:
+            extra.update(meter.summary())
         return RunResult(
             scenario=self.scenario,
             times=series.column("time"),
@@ -333,6 +332,7 @@ class Simulation:
                 "safety_solve_ms_mean": float(np.mean(solve_ms)) if len(solve_ms) else 0.0,
                 "safety_failures": int(series.column("safety_failed")[acted].sum()),
                 "mujoco_messages": end.messages,
+                **extra,
             },
             series={
                 "min_pair_distance": pair,

@@ -24,7 +24,8 @@ def test_shipped_scenarios_load(scenario_dir):
         s = load_scenario(path)
         assert s.name == path.stem
         assert s.robots.count == 12
-        assert s.sources.positions == ((0.3, 0.3), (0.3, 0.7), (0.7, 0.3), (0.7, 0.7))
+        if s.name.startswith("paper-"):  # the paper's four sources; neutralize-* set their own
+            assert s.sources.positions == ((0.3, 0.3), (0.3, 0.7), (0.7, 0.3), (0.7, 0.7))
 
 
 def test_empty_file_gives_defaults(tmp_path):
