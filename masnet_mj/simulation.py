@@ -20,11 +20,17 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from masnet_mj import control, metrics, streams
-from masnet_mj.field import sensor_readings
+from masnet_mj.faults import (
+    FaultSchedule,
+    RecoveryMeter,
+    partition_working,
+    remove_from_collisions,
+)
+from masnet_mj.fields import JobMeter, make_field_model
 from masnet_mj.health import divergence
 from masnet_mj.layout import sensor_positions, start_positions
 from masnet_mj.naming import robot_prefix
-from masnet_mj.partition import PartitionTracker
+from masnet_mj.partition import Partition, PartitionTracker
 from masnet_mj.policies import Observation, make_policy
 from masnet_mj.result import RunResult
 from masnet_mj.safety import MinkSafety, PassThrough, ReferenceFilter
@@ -32,7 +38,7 @@ from masnet_mj.scenario import Scenario
 from masnet_mj.series import SeriesAccumulator
 from masnet_mj.sources import SourceMotion, make_source_motion
 from masnet_mj.stopping import StopRequest
-from masnet_mj.tick import FieldSnapshot, RunInfo, TickState
+from masnet_mj.tick import Meter, RunInfo, TickState
 from masnet_mj.world import MESSAGES as _MESSAGES
 from masnet_mj.world import World
 
@@ -51,6 +57,9 @@ class _Episode(NamedTuple):
     tracker: PartitionTracker
     #: Readings that never change (static sources, noiseless sensors), else None.
     static_readings: np.ndarray | None
+    #: The faults and the fleet state (None: no faults); "tracker": the working robots' one.
+    faults: FaultSchedule | None
+    trackers: dict[str, PartitionTracker]
 
 
 class Simulation:
@@ -72,6 +81,7 @@ class Simulation:
         self.cell_area = s.arena_size**2 / len(self.sensors)
         self.amplitudes = np.array(s.source_amplitudes())
         self.decays = np.array(s.source_decays())
+        self.field_model = make_field_model(s, self.sensors)
         self.policy = make_policy(s)
         self.world = World.build(
             self.start,
@@ -108,6 +118,7 @@ class Simulation:
             why). Every status carries the rows up to where the run stopped.
         """
         episode = self._start()
+        meters = self._meters(episode)
         n_ticks = self.scenario.n_ticks
         series = SeriesAccumulator(self.n, spill=spill)
         bar = _progress(n_ticks, self.scenario.name) if progress else None
@@ -123,6 +134,8 @@ class Simulation:
             for tick in range(n_ticks + 1):
                 state = self._decide(episode, tick, final=tick == n_ticks)
                 series.add(state)
+                for meter in meters:
+                    meter(state)
                 for observe in observers:
                     observe(state)
                 if state.final or end.check(state, stop, self.info):
@@ -142,7 +155,16 @@ class Simulation:
             series.add(self._decide(episode, 0, final=True))
         series.close()
         end.messages = world_messages()[messages_before:]
-        return self._result(series, episode, wall, end)
+        return self._result(series, episode, wall, end, meters)
+
+    def _meters(self, episode: _Episode) -> list[Meter]:
+        """This run's meters: the job of cleaning when the gas evolves, recovery from faults."""
+        meters: list[Meter] = []
+        if self.field_model.evolves:
+            meters.append(JobMeter(self.n, 1.0 / self.scenario.control.rate))
+        if episode.faults is not None:
+            meters.append(RecoveryMeter(episode.faults))
+        return meters
 
     def _start(self) -> _Episode:
         """Reset the world to the start state and make the run's fresh random streams."""
@@ -162,9 +184,10 @@ class Simulation:
         )
         # Static sources and noiseless sensors read the same every tick: read once, and let the
         # tracker move only the sensors that change cell.
+        self.field_model.reset(source_start)
         static_readings = None
-        if self._sources_static() and s.sensors.noise_std == 0.0:
-            static_readings = self._read(sources.positions)
+        if self.field_model.static and not s.faults:
+            static_readings = self.field_model.read(sources.positions, None)
             static_readings.flags.writeable = False  # handed to every tick's observers
         return _Episode(
             sources=sources,
@@ -177,35 +200,23 @@ class Simulation:
                 origin=(s.arena_size / 2, s.arena_size / 2),
             ),
             static_readings=static_readings,
+            faults=FaultSchedule.of(s, len(self.sensors)),
+            trackers={},
         )
 
     def _sources_static(self) -> bool:
         return self.scenario.sources.motion == "static" or self.scenario.sources.speed == 0.0
 
-    def _read(self, sources: np.ndarray, rng: np.random.Generator | None = None) -> np.ndarray:
-        """Sensor readings for the sources at ``sources``; noisy when ``rng`` is given."""
-        s = self.scenario
-        noise = s.sensors.noise_std if rng is not None else 0.0
-        return sensor_readings(
-            self.sensors, sources, self.amplitudes, self.decays, s.field.threshold, noise, rng
-        )
-
     def _decide(self, episode: _Episode, tick: int, final: bool) -> TickState:
         """Sense, partition, choose targets and shape the reference."""
-        world, tracker = self.world, episode.tracker
+        world = self.world
         positions, velocities = world.positions(), world.velocities()
         sources = episode.sources.positions.copy()
-        if episode.static_readings is not None:
-            readings = episode.static_readings
-            part = tracker.update(positions)
-        else:
-            readings = self._read(sources, episode.noise_rng)
-            part = tracker.update(positions, readings)
+        readings, part, h1, h2 = self._sense(episode, tick, positions, sources)
         observation = Observation(positions, velocities, part, sources, readings)
         decision = self.policy.decide(observation, episode.policy_rng)
         targets = decision.targets
         reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
-        field_changed = tick == 0 or not self._sources_static()
         return TickState(
             tick=tick,
             # tick / rate rather than the summed physics steps: exact, and the same on replay.
@@ -219,15 +230,46 @@ class Simulation:
             targets=targets,
             reference=reference,
             temporary_links=decision.temporary_links,
-            h1=tracker.information_uncertainty(positions),
-            h2=metrics.workload_imbalance(part.masses),
+            h1=h1,
+            h2=h2,
             mean_centroid_distance=metrics.mean_centroid_distance(positions, part.centroids),
             min_pair_distance=metrics.min_pair_distance(positions),
             robot_contacts=world.contact_count,
-            field=FieldSnapshot(sources, self.amplitudes, self.decays) if field_changed else None,
+            field=self.field_model.snapshot(sources, tick),
             arena_size=self.scenario.arena_size,
             policy_cells=decision.cells,
+            extra=self.field_model.extra(),
         )
+
+    def _sense(
+        self, episode: _Episode, tick: int, positions: np.ndarray, sources: np.ndarray
+    ) -> tuple[np.ndarray, Partition, float, float]:
+        """Faults due, readings, the partition, H1 and H2 (over the working robots)."""
+        tracker, faults = episode.tracker, episode.faults
+        if faults is None:
+            readings = episode.static_readings
+            if readings is None:
+                readings = self.field_model.read(sources, episode.noise_rng)
+                part = tracker.update(positions, readings)
+            else:
+                part = tracker.update(positions)
+            h1 = tracker.information_uncertainty(positions)
+            return readings, part, h1, metrics.workload_imbalance(part.masses)
+        readings = self.field_model.read(sources, episode.noise_rng)
+        if faults.apply(tick / self.scenario.control.rate):
+            for robot in faults.removed:
+                remove_from_collisions(self.world, robot)
+            episode.trackers["tracker"] = self._tracker()
+        tracker = episode.trackers.get("tracker", tracker)
+        # A dropped sensor reads 0: it adds no workload and no weight to any centroid.
+        readings = np.where(faults.reporting, readings, 0.0)
+        part = partition_working(tracker, positions, faults.working, readings)
+        h1 = tracker.information_uncertainty(positions[faults.working])
+        return readings, part, h1, metrics.workload_imbalance(part.masses[faults.working])
+
+    def _tracker(self) -> PartitionTracker:
+        origin = (self.scenario.arena_size / 2,) * 2
+        return PartitionTracker(self.sensors, self.cell_area, origin=origin)
 
     def _act(self, episode: _Episode, state: TickState) -> None:
         """PD force toward the reference, the physics steps of one tick, then the sources."""
@@ -242,18 +284,32 @@ class Simulation:
             world.masses,
             world.force_limit,
         )
+        working = np.ones(self.n, dtype=bool) if episode.faults is None else episode.faults.working
+        # A failed robot's motors stop.
+        force = np.where(working[:, None], force, 0.0)
         world.step(force, s.control.substeps)
+        self.field_model.advance(
+            1.0 / s.control.rate, episode.sources.positions, world.positions(), working
+        )
         if not self._sources_static():
             episode.sources.step(1.0 / s.control.rate, world.positions())
             world.set_sources(episode.sources.positions)
 
     def _result(
-        self, series: SeriesAccumulator, episode: _Episode, wall: float, end: _End
+        self,
+        series: SeriesAccumulator,
+        episode: _Episode,
+        wall: float,
+        end: _End,
+        meters: Sequence[Meter] = (),
     ) -> RunResult:
         # The final measurement's decision is never acted on: its solve is not counted.
         acted = slice(0, max(0, len(series) - 1))
         solve_ms = series.column("safety_solve_ms")[acted]
         pair = series.column("min_pair_distance")
+        extra = self.field_model.summary()
+        for meter in meters:
+            extra.update(meter.summary())
         return RunResult(
             scenario=self.scenario,
             times=series.column("time"),
@@ -276,6 +332,7 @@ class Simulation:
                 "safety_solve_ms_mean": float(np.mean(solve_ms)) if len(solve_ms) else 0.0,
                 "safety_failures": int(series.column("safety_failed")[acted].sum()),
                 "mujoco_messages": end.messages,
+                **extra,
             },
             series={
                 "min_pair_distance": pair,
