@@ -20,6 +20,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from masnet_mj import control, metrics, streams
+from masnet_mj.ending import RunEnd
 from masnet_mj.faults import (
     FaultSchedule,
     RecoveryMeter,
@@ -27,13 +28,11 @@ from masnet_mj.faults import (
     remove_from_collisions,
 )
 from masnet_mj.fields import JobMeter, make_field_model
-from masnet_mj.health import divergence
 from masnet_mj.layout import sensor_positions, start_positions
-from masnet_mj.naming import robot_prefix
 from masnet_mj.partition import Partition, PartitionTracker
 from masnet_mj.policies import Observation, make_policy
 from masnet_mj.result import RunResult
-from masnet_mj.safety import MinkSafety, PassThrough, ReferenceFilter
+from masnet_mj.safety.factory import make_reference_filter
 from masnet_mj.scenario import Scenario
 from masnet_mj.series import SeriesAccumulator
 from masnet_mj.sources import SourceMotion, make_source_motion
@@ -43,9 +42,6 @@ from masnet_mj.world import MESSAGES as _MESSAGES
 from masnet_mj.world import World
 
 Observer = Callable[[TickState], None]
-
-#: Robot count above which the mink layer solves one QP per group of binding pairs.
-GROUPED_SAFETY_ABOVE = 50
 
 
 class _Episode(NamedTuple):
@@ -122,7 +118,7 @@ class Simulation:
         n_ticks = self.scenario.n_ticks
         series = SeriesAccumulator(self.n, spill=spill)
         bar = _progress(n_ticks, self.scenario.name) if progress else None
-        end = _End()
+        end = RunEnd()
         messages_before = len(world_messages())
         started = time.perf_counter()
         stop = StopRequest()
@@ -213,7 +209,9 @@ class Simulation:
         positions, velocities = world.positions(), world.velocities()
         sources = episode.sources.positions.copy()
         readings, part, h1, h2 = self._sense(episode, tick, positions, sources)
-        observation = Observation(positions, velocities, part, sources, readings)
+        faults = episode.faults
+        links_up = faults.links_up(self.n) if faults is not None and faults.link_failure else None
+        observation = Observation(positions, velocities, part, sources, readings, links_up)
         decision = self.policy.decide(observation, episode.policy_rng)
         targets = decision.targets
         reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
@@ -300,7 +298,7 @@ class Simulation:
         series: SeriesAccumulator,
         episode: _Episode,
         wall: float,
-        end: _End,
+        end: RunEnd,
         meters: Sequence[Meter] = (),
     ) -> RunResult:
         # The final measurement's decision is never acted on: its solve is not counted.
@@ -340,52 +338,6 @@ class Simulation:
                 "encroaching": series.column("encroaching").astype(np.int64),
             },
         )
-
-
-class _End:
-    """How a run ended: its status, the stop signal, or the reason it diverged."""
-
-    def __init__(self) -> None:
-        self.status = "complete"
-        self.signum: int | None = None
-        self.reason: str | None = None
-        self.messages: list[str] = []
-
-    def check(self, state: TickState, stop: StopRequest, info: RunInfo) -> bool:
-        """Whether the run stops after ``state`` (observed; its decision not acted on)."""
-        reason = divergence(state, info.arena_size, info.hull_radius)
-        if reason is not None:
-            self.status, self.reason = "diverged", reason
-            return True
-        if stop.requested:
-            # Stop between ticks: the last row, the observers' last frame and the final
-            # positions all describe the same state.
-            self.status, self.signum = "interrupted", stop.signum
-            return True
-        return False
-
-
-def make_reference_filter(scenario: Scenario, world: World) -> ReferenceFilter:
-    """The scenario's safety layer (``safety.mode``)."""
-    if scenario.safety.mode == "none":
-        return PassThrough()
-    if scenario.safety.mode == "mink":
-        return MinkSafety(
-            world.model,
-            world.qpos_adr,
-            world.dof_adr,
-            [f"{robot_prefix(i)}center" for i in range(world.n_robots)],
-            world.hull_geom_ids,
-            control_period=1.0 / scenario.control.rate,
-            max_speed=scenario.safety.max_speed,
-            min_distance=scenario.safety.min_distance,
-            kp=scenario.control.kp,
-            kd=scenario.control.kd,
-            # Above a few dozen robots, independent QPs per group of binding pairs beat one
-            # whole-scene QP (docs/swarm.md); below, the whole scene is one small QP.
-            grouped=world.n_robots > GROUPED_SAFETY_ABOVE,
-        )
-    raise ValueError(f"unknown safety mode {scenario.safety.mode!r}")  # pragma: no cover
 
 
 def world_messages() -> list[str]:

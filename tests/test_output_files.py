@@ -61,4 +61,4 @@ def test_a_new_run_never_leaves_an_old_summary_beside_new_rows(tmp_path, capsys)
     # a second run starts, and is killed before it ends
     RunFolder(out).begin(Simulation(load_scenario(SCENARIO)).info)
     assert not any((out / name).exists() for name in RESULT_FILES)
-    assert (out / "metrics.partial.csv").read_text().startswith("t,h1,h2,")
+    assert (out / "metrics.partial.csv").exists()  # its header comes with the first row

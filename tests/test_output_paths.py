@@ -126,5 +126,5 @@ def test_a_full_disk_at_the_end_is_one_line_and_the_summary_is_printed(
     assert code == 2
     assert "paper-static-cvt: ran 0.20 s" in stdout and "wrote" not in stdout
     assert err == f"masnet-mj: --out {out}: cannot be written (No space left on device)\n"
-    # no summary.json beside a metrics.csv of another run; the partial rows stay
-    assert not (out / "summary.json").exists() and (out / "metrics.partial.csv").exists()
+    # no summary.json; the rows of this run stay (renamed into place before the disk filled)
+    assert not (out / "summary.json").exists() and (out / "metrics.csv").exists()

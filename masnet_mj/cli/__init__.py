@@ -57,4 +57,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return stopping.exit_status(signum)
 
 
-__all__ = ["COMMANDS", "main", "parser"]
+def console_main() -> None:
+    """The console script: :func:`main`, then exit with its status.
+
+    A stop signal that arrives once the command is done (a second Ctrl-C after the files are
+    written) would otherwise kill the interpreter while it shuts down, and replace the status.
+    """
+    status = main()
+    for signum in stopping.STOP_SIGNALS:
+        signal.signal(signum, signal.SIG_IGN)
+    sys.exit(status)
+
+
+__all__ = ["COMMANDS", "console_main", "main", "parser"]

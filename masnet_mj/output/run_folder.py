@@ -16,6 +16,8 @@ holds the ``metrics.csv`` of the same run.
 
 from __future__ import annotations
 
+import math
+import os
 import time
 from pathlib import Path
 from typing import IO, Any
@@ -89,6 +91,9 @@ class RunFolder:
         self._trajectories: TrajectoryWriter | None = None
         self._partial: IO[str] | None = None
         self._pending: list[str] = []
+        self._extra: list[str] = []
+        self._rows = 0
+        self._n_robots = 0
         self._flushed = 0.0
 
     @property
@@ -105,10 +110,10 @@ class RunFolder:
         self.path.mkdir(parents=True, exist_ok=True)
         for name in RESULT_FILES:  # the summary first: see the module doc
             inside(self.path / name, self.path).unlink(missing_ok=True)
-        n_robots = info.n_robots
+        self._n_robots = info.n_robots
         self._trajectories = TrajectoryWriter(self.path, info)
         self._partial = open(self.partial, "w", encoding="utf-8", newline="")
-        self._partial.write(",".join(csv_header(n_robots)) + "\n")
+        self._rows = 0
         self._flushed = time.monotonic()
 
     def __call__(self, state: TickState) -> None:
@@ -117,7 +122,14 @@ class RunFolder:
             return
         if self._trajectories is not None:
             self._trajectories(state)
-        self._pending.append(csv_row(_state_row(state)))
+        if self._rows == 0:
+            # The field model's own figures (gas remaining, ...) are further columns, named
+            # on the first row.
+            self._extra = sorted(state.extra)
+            self._pending.append(",".join(csv_header(self._n_robots) + self._extra) + "\n")
+        row = _state_row(state) + [float(state.extra.get(k, math.nan)) for k in self._extra]
+        self._pending.append(csv_row(row))
+        self._rows += 1
         if time.monotonic() - self._flushed >= FLUSH_SECONDS:
             self._flush()
 
@@ -142,9 +154,13 @@ class RunFolder:
         summary = result.summary()
         if self.provenance is not None:
             summary["provenance"] = self.provenance
-        write_atomic(
-            inside(self.path / "metrics.csv", self.path), lambda h: write_metrics(result, h)
-        )
+        metrics = inside(self.path / "metrics.csv", self.path)
+        if self._rows and self._rows == len(result.times):
+            # The streamed rows are the result's rows, complete: the partial file becomes
+            # metrics.csv in one rename.
+            os.replace(self.partial, metrics)
+        else:  # rows the stream did not see (a run stopped before its first tick)
+            write_atomic(metrics, lambda h: write_metrics(result, h))
         if self._trajectories is not None:
             self._trajectories.finish()
         header = "The resolved scenario of this run: masnet-mj run it to reproduce the run."

@@ -36,6 +36,8 @@ class Observation(NamedTuple):
             Shape (s, 2) [m].
         readings: What each sensor reports this tick, in the order of
             :func:`masnet_mj.layout.sensor_positions`, or None where unknown. Shape (m,).
+        links_up: Which robot-robot links work this tick (a ``links_fail`` fault), or None
+            when all do. Shape (n, n) bool, symmetric, True on the diagonal.
     """
 
     positions: np.ndarray
@@ -43,6 +45,7 @@ class Observation(NamedTuple):
     partition: Partition
     sources: np.ndarray
     readings: np.ndarray | None = None
+    links_up: np.ndarray | None = None
 
 
 class Decision(NamedTuple):

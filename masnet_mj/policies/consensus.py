@@ -61,6 +61,8 @@ class ConsensusPolicy(Policy):
         self._count_tick(rng)
         if self._last is None or self._tick % self.ticks_per_decision == 0:
             adjacency = graph.adjacency(self.n, self.eternal_links, temporary_links)
+            if observation.links_up is not None:  # links that failed this tick carry nothing
+                adjacency &= observation.links_up
             targets = consensus_targets(
                 positions,
                 centroids,

@@ -1,0 +1,39 @@
+"""The scenario's safety layer, built on the scenario's world."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from masnet_mj.naming import robot_prefix
+from masnet_mj.safety.base import PassThrough, ReferenceFilter
+from masnet_mj.safety.mink_layer import MinkSafety
+
+if TYPE_CHECKING:
+    from masnet_mj.scenario import Scenario
+    from masnet_mj.world import World
+
+#: Robot count above which the mink layer solves one QP per group of binding pairs.
+GROUPED_SAFETY_ABOVE = 50
+
+
+def make_reference_filter(scenario: Scenario, world: World) -> ReferenceFilter:
+    """The scenario's safety layer (``safety.mode``)."""
+    if scenario.safety.mode == "none":
+        return PassThrough()
+    if scenario.safety.mode == "mink":
+        return MinkSafety(
+            world.model,
+            world.qpos_adr,
+            world.dof_adr,
+            [f"{robot_prefix(i)}center" for i in range(world.n_robots)],
+            world.hull_geom_ids,
+            control_period=1.0 / scenario.control.rate,
+            max_speed=scenario.safety.max_speed,
+            min_distance=scenario.safety.min_distance,
+            kp=scenario.control.kp,
+            kd=scenario.control.kd,
+            # Above a few dozen robots, independent QPs per group of binding pairs beat one
+            # whole-scene QP (docs/swarm.md); below, the whole scene is one small QP.
+            grouped=world.n_robots > GROUPED_SAFETY_ABOVE,
+        )
+    raise ValueError(f"unknown safety mode {scenario.safety.mode!r}")  # pragma: no cover
