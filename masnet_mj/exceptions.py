@@ -34,3 +34,7 @@ class OutputError(MasnetError):
 
 class PolicyError(MasnetError):
     """A policy name is unknown or already registered."""
+
+
+class FolderError(MasnetError):
+    """A folder given to a command that reads results is neither a run nor a sweep."""

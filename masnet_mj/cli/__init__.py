@@ -14,7 +14,7 @@ import sys
 from collections.abc import Sequence
 
 from masnet_mj import stopping
-from masnet_mj.cli import compare, run, scenarios, video, view
+from masnet_mj.cli import compare, plot, run, scenarios, video, view
 from masnet_mj.cli.common import EXIT_BAD_INPUT
 from masnet_mj.exceptions import MasnetError
 
@@ -25,6 +25,7 @@ COMMANDS = {
     "scenarios": scenarios,
     "view": view,
     "video": video,
+    "plot": plot,
 }
 
 
