@@ -14,7 +14,7 @@ import sys
 from collections.abc import Sequence
 
 from masnet_mj import stopping
-from masnet_mj.cli import compare, plot, run, scenarios, video, view
+from masnet_mj.cli import compare, plot, reproduce, run, scenarios, video, view
 from masnet_mj.cli.common import EXIT_BAD_INPUT
 from masnet_mj.exceptions import MasnetError
 
@@ -26,6 +26,7 @@ COMMANDS = {
     "view": view,
     "video": video,
     "plot": plot,
+    "reproduce": reproduce,
 }
 
 

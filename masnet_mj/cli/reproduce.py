@@ -1,0 +1,41 @@
+"""``masnet-mj reproduce``: the paper's study over seeds, and ``report.md`` with its figures."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from masnet_mj.exceptions import OutputError
+
+
+def add_parser(sub: Any) -> None:
+    """The ``reproduce`` subcommand and its options."""
+    p = sub.add_parser("reproduce", help="run the paper's study over seeds and write report.md")
+    p.add_argument("--seeds", type=int, default=20, help="seeds 0 .. N-1 (default 20)")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--backend", choices=["local"], default="local", help="where runs execute")
+    p.add_argument("--duration", type=float, help="replace every scenario's duration [s]")
+    p.add_argument("--out", type=Path, required=True, help="folder for runs/, report.md")
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the command; returns the exit status."""
+    if args.seeds < 1:
+        raise OutputError(f"--seeds: must be at least 1, got {args.seeds}")
+    if args.jobs < 1:
+        raise OutputError(f"--jobs: must be at least 1, got {args.jobs}")
+    if args.duration is not None and not (0 < args.duration < float("inf")):
+        raise OutputError(f"--duration: must be a positive number of seconds, got {args.duration}")
+    from masnet_mj.output import probe_folder
+    from masnet_mj.reproduce import paper_tasks, run_study, write_report
+
+    probe_folder(args.out, "--out")
+    tasks = paper_tasks(args.seeds, args.duration)
+    print(f"reproduce: {len(tasks)} runs into {args.out / 'runs'}", flush=True)
+    run_study(tasks, args.out, args.jobs)
+    claims = write_report(args.out, args.seeds, args.duration)
+    for claim in claims:
+        print(f"  {claim.key}: {claim.verdict}")
+    print(f"wrote {args.out / 'report.md'}")
+    return 0

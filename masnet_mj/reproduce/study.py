@@ -1,0 +1,114 @@
+"""The paper's study as a list of runs, and a small runner: :func:`run_study`.
+
+Each task is one (scenario variant, seed) and runs into ``OUT/runs/<variant>__seed<NNNN>/``,
+a run folder written exactly as ``masnet-mj run`` writes it. The runner is one function so that
+a sweep runner can take its place.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+#: The study's scenario variants: name -> (shipped scenario, ``--set`` overrides).
+VARIANTS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "cvt": ("paper-static-cvt", ()),
+    "consensus": ("paper-static-consensus", ()),
+    "dynamic": ("paper-dynamic-consensus", ()),
+    "cvt-exact": ("paper-static-cvt", ("policy.algorithm=cvt-exact",)),
+    "complete-graph": ("paper-static-consensus", ("policy.graph=complete",)),
+}
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run of the study.
+
+    Attributes:
+        variant: A key of :data:`VARIANTS`.
+        seed: The scenario's seed.
+        duration: Simulated time [s], or None for the scenario's own.
+    """
+
+    variant: str
+    seed: int
+    duration: float | None = None
+
+    @property
+    def folder_name(self) -> str:
+        """``<variant>__seed<NNNN>``."""
+        return f"{self.variant}__seed{self.seed:04d}"
+
+    def overrides(self) -> list[str]:
+        """The overrides as ``masnet-mj run`` would record them."""
+        given = [f"--set {item}" for item in VARIANTS[self.variant][1]]
+        given.append(f"--seed {self.seed}")
+        if self.duration is not None:
+            given.append(f"--duration {self.duration}")
+        return given
+
+
+def paper_tasks(seeds: int, duration: float | None = None) -> list[Task]:
+    """Every variant over seeds 0 .. seeds - 1."""
+    return [Task(variant, seed, duration) for variant in VARIANTS for seed in range(seeds)]
+
+
+def run_task(task: Task, out: Path) -> dict[str, Any]:
+    """Run one task into ``out/runs/<folder_name>``; returns its summary.
+
+    A folder that already holds a complete summary with the same overrides is not run again.
+    """
+    from masnet_mj.output import RunFolder, provenance
+    from masnet_mj.scenario import load_scenario, resolve_scenario
+    from masnet_mj.simulation import Simulation
+
+    folder_path = out / "runs" / task.folder_name
+    done = _finished_summary(folder_path, task)
+    if done is not None:
+        return done
+    name, overrides = VARIANTS[task.variant]
+    scenario = load_scenario(
+        resolve_scenario(name), overrides, seed=task.seed, duration=task.duration
+    )
+    sim = Simulation(scenario)
+    folder = RunFolder(folder_path, provenance(task.overrides()))
+    folder.begin(sim.info)
+    result = sim.run(observers=[folder], progress=False, spill=folder.spill)
+    summary: dict[str, Any] = folder.finish(result)
+    return summary
+
+
+def _finished_summary(folder: Path, task: Task) -> dict[str, Any] | None:
+    path = folder / "summary.json"
+    if not path.is_file():
+        return None
+    summary: dict[str, Any] = json.loads(path.read_text())
+    same = summary.get("provenance", {}).get("overrides") == task.overrides()
+    return summary if same and summary.get("status") == "complete" else None
+
+
+def _run_one(arguments: tuple[Task, Path]) -> dict[str, Any]:
+    return run_task(*arguments)
+
+
+def run_study(tasks: Sequence[Task], out: Path, jobs: int = 1) -> list[dict[str, Any]]:
+    """Run ``tasks`` into ``out/runs/``, in ``jobs`` worker processes; summaries in task order."""
+    if jobs <= 1:
+        summaries = []
+        for k, task in enumerate(tasks, start=1):
+            summaries.append(run_task(task, out))
+            print(f"  [{k}/{len(tasks)}] {task.folder_name}", flush=True)
+        return summaries
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        results = []
+        for k, summary in enumerate(pool.map(_run_one, [(t, out) for t in tasks]), start=1):
+            results.append(summary)
+            print(f"  [{k}/{len(tasks)}] {tasks[k - 1].folder_name}", flush=True)
+        return results
+
+
+__all__ = ["VARIANTS", "Task", "paper_tasks", "run_study", "run_task"]

@@ -1,0 +1,43 @@
+"""Per-run measures of the claims, and the verdict rule."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from masnet_mj.reproduce import measures, verdict
+
+
+def test_idle_robots_count_workloads_far_below_the_mean():
+    assert measures.idle_robots(np.array([1.0, 1.0, 1.0, 0.01])) == 1
+    assert measures.idle_robots(np.zeros(4)) == 0
+
+
+def test_matched_distance_ignores_the_robots_order():
+    a = np.array([[0.1, 0.1], [0.9, 0.9], [0.5, 0.2]])
+    assert measures.matched_distance(a, a[::-1]) == 0.0
+    assert np.isclose(measures.matched_distance(a, a + np.array([0.0, 0.01])), 0.01)
+
+
+def test_robots_per_source_sums_to_the_robots():
+    robots = np.array([[0.1, 0.1], [0.2, 0.1], [0.9, 0.9]])
+    sources = np.array([[0.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    assert measures.robots_per_source(robots, sources).tolist() == [2, 1, 0]
+
+
+def test_tail_speed_of_a_uniform_motion_is_its_speed():
+    t = np.linspace(0, 10, 101)
+    positions = np.zeros((101, 2, 2))
+    positions[:, :, 0] = 0.03 * t[:, None]
+    assert np.isclose(measures.tail_speed(t, positions), 0.03)
+
+
+def test_mode_switch_rate_counts_changes_per_robot_per_second():
+    t = np.arange(8.0)
+    modes = np.array([[0, 0]] * 6 + [[1, 0], [0, 0]])  # tail: rows 6, 7 -> one switch
+    assert measures.mode_switch_rate(t, modes) == 0.5
+
+
+def test_verdict_is_computed_from_the_fractions():
+    assert verdict([1.0, 0.95]) == "reproduced"
+    assert verdict([1.0, 0.2]) == "partly"
+    assert verdict([0.4]) == "not reproduced"
