@@ -37,11 +37,11 @@ def top_down_view(model: mujoco.MjModel) -> tuple[float, float, float, float]:
     return x, y, z, float(cam.fovy[0])
 
 
-def arena_view() -> tuple[float, float, float, float]:
-    """:func:`top_down_view` of ``models/arena.xml`` alone, without building a world."""
-    from masnet_mj.model_files import models_dir
+def arena_view(arena_size: float = 1.0) -> tuple[float, float, float, float]:
+    """:func:`top_down_view` of the arena alone (side ``arena_size`` [m]), without robots."""
+    from masnet_mj.world import build_spec
 
-    return top_down_view(mujoco.MjModel.from_xml_path(str(models_dir() / "arena.xml")))
+    return top_down_view(build_spec(0, 0, arena_size=arena_size).compile())
 
 
 class TopDownCamera:

@@ -78,6 +78,7 @@ class Simulation:
             np.array(s.sources.positions, dtype=float),
             timestep=s.control.timestep,
             force_limit=s.control.force_limit,
+            arena_size=s.arena_size,
         )
         self.safety = make_reference_filter(s, self.world)
         self.info = RunInfo(s, self.sensors, self.policy.eternal_links, self.world.hull_radius)

@@ -17,6 +17,9 @@ import numpy as np
 from masnet_mj.model_files import models_dir
 from masnet_mj.naming import robot_name, robot_prefix, source_name, source_prefix
 
+#: Side of the arena that ``models/arena.xml`` describes [m].
+MODEL_ARENA_SIZE = 1.0
+
 #: MuJoCo's warning texts since the process started, at most MAX_MESSAGES of them. MuJoCo
 #: would otherwise append them to ``MUJOCO_LOG.TXT`` in the working directory.
 MESSAGES: list[str] = []
@@ -37,6 +40,7 @@ def build_spec(
     *,
     timestep: float | None = None,
     force_limit: float | None = None,
+    arena_size: float = MODEL_ARENA_SIZE,
 ) -> mujoco.MjSpec:
     """The scene spec: the arena, n_robots copies of the robot and n_sources source markers.
 
@@ -48,6 +52,8 @@ def build_spec(
         n_sources: Number of source markers (mocap bodies ``source_00/marker``, ...).
         timestep: Physics step [s]; None keeps the arena's.
         force_limit: Motor ctrlrange, +-force_limit [N]; None keeps the robot's.
+        arena_size: Side of the arena [m]: the walls, floor, light and camera are scaled from
+            ``models/arena.xml``'s unit square and each slide joint ranges over [r, size - r].
     """
     folder = models_dir()
     spec = mujoco.MjSpec.from_file(str(folder / "arena.xml"))
@@ -57,6 +63,13 @@ def build_spec(
     if force_limit is not None:
         for actuator in robot.actuators:
             actuator.ctrlrange = [-force_limit, force_limit]
+    # The model files are the 1 m arena; only another size is written over them, so the
+    # paper's scenes compile from the files' own numbers.
+    if arena_size != MODEL_ARENA_SIZE:
+        scale_arena(spec, arena_size / MODEL_ARENA_SIZE)
+        radius = float(robot.geom("hull").size[0])
+        for joint in robot.joints:
+            joint.range = [radius, arena_size - radius]
     # The robot's "home" key would be copied per robot, with every other robot at qpos 0
     # (outside its joint range); the world's start state is set by World.reset instead.
     for key in list(robot.keys):
@@ -73,6 +86,31 @@ def build_spec(
         frame = spec.worldbody.add_frame(name=f"{source_name(j)}_frame")
         spec.attach(source, prefix=source_prefix(j), frame=frame)
     return spec
+
+
+def scale_arena(spec: mujoco.MjSpec, factor: float) -> None:
+    """Stretch the arena's floor, walls, light and camera in the plane by ``factor``.
+
+    Positions scale in x and y (the camera and light also in height, so the camera's fixed
+    field of view frames the whole arena); the walls' lengths scale, their thickness and
+    height do not.
+    """
+    for geom in spec.worldbody.geoms:
+        geom.pos[:2] = geom.pos[:2] * factor
+        if geom.name.endswith("_collision"):
+            geom.size[0] = geom.size[0] * factor  # the plane's drawn half-length
+        elif geom.name == "floor":
+            geom.size[:2] = geom.size[:2] * factor
+        else:  # a wall box: its long half-side is the half side plus the corner overlap
+            long, short = (0, 1) if geom.size[0] > geom.size[1] else (1, 0)
+            geom.size[long] = geom.size[long] + MODEL_ARENA_SIZE / 2 * (factor - 1)
+            # The wall stays outside the arena: its centre is a half-thickness beyond the side.
+            if geom.pos[short] > 0:
+                geom.pos[short] = MODEL_ARENA_SIZE * factor + geom.size[short]
+            else:
+                geom.pos[short] = -geom.size[short]
+    for item in (*spec.worldbody.lights, *spec.worldbody.cameras):
+        item.pos = item.pos * factor
 
 
 @dataclass
@@ -113,6 +151,7 @@ class World:
         *,
         timestep: float | None = None,
         force_limit: float | None = None,
+        arena_size: float = MODEL_ARENA_SIZE,
     ) -> World:
         """Compile the scene with robots and sources at rest at the given positions.
 
@@ -121,9 +160,10 @@ class World:
             source_positions: Shape (s, 2) [m].
             timestep: Physics step [s]; None keeps ``models/arena.xml``'s.
             force_limit: Motor limit [N]; None keeps ``models/robot.xml``'s.
+            arena_size: Side of the arena [m] (``arena.size``).
         """
         n, s = len(robot_positions), len(source_positions)
-        spec = build_spec(n, s, timestep=timestep, force_limit=force_limit)
+        spec = build_spec(n, s, timestep=timestep, force_limit=force_limit, arena_size=arena_size)
         model = spec.compile()
         name = mujoco.mj_name2id
         obj = mujoco.mjtObj

@@ -121,7 +121,10 @@ def test_bad_input_names_file_key_and_reason(tmp_path, text, message):
         ("robots.count=-3", "--set: robots.count: must be positive, got -3"),
         ("policy.algo=cvt", "--set: policy.algo: unknown key. Available keys: algorithm, "),
         ("nothing", "--set: nothing: expected section.key=value"),
-        ("camera.fov=3", "--set: camera.fov: unknown key. Available sections: field, sensors,"),
+        (
+            "camera.fov=3",
+            "--set: camera.fov: unknown key. Available sections: arena, field, sensors,",
+        ),
         ("policy.algorithm=lloyd", "--set: policy.algorithm: unknown value 'lloyd'. Available: "),
     ],
 )

@@ -10,6 +10,7 @@ import pytest
 from masnet_mj.exceptions import ScenarioError
 from masnet_mj.scenario import (
     SECTIONS,
+    ArenaConfig,
     ControlConfig,
     PolicyConfig,
     RobotConfig,
@@ -94,6 +95,13 @@ BAD = [
         "policy.algorithm",
         "PolicyConfig",
         "unknown value 'lloyd'. Available: cvt, consensus, cvt-exact, power-equitable",
+    ),
+    ({"arena.size": 0}, "arena.size", "ArenaConfig", "must be positive, got 0.0"),
+    (
+        {"arena.size": 2.0, "sources.positions": ((0.3, 2.5),)},
+        "sources.positions[0]",
+        "SourceConfig",
+        "(0.3, 2.5) is outside the arena [0, 2]^2",
     ),
     (
         {"sources.positions": ((0.3, 1.2),)},
@@ -340,4 +348,21 @@ def test_defaults_are_valid_and_frozen():
     with pytest.raises(ScenarioError, match=r"^Scenario: seed: must be non-negative, got -3$"):
         dataclasses.replace(scenario, seed=-3)
     with pytest.raises(ScenarioError, match=r"^SourceConfig: sources.margin: "):
-        SourceConfig(margin=0.6)
+        Scenario(sources=SourceConfig(margin=0.6))
+
+
+def test_arena_checks_follow_the_arena_size():
+    # A section alone does not know the arena: the scenario checks its points against it.
+    far = SourceConfig(positions=((1.5, 1.5),), margin=0.6)
+    assert Scenario(arena=ArenaConfig(size=2.0), sources=far).sources == far
+    with pytest.raises(ScenarioError) as info:
+        Scenario(sources=far)
+    assert (
+        str(info.value)
+        == "SourceConfig: sources.positions[0]: (1.5, 1.5) is outside the arena [0, 1]^2"
+    )
+    box = RobotConfig(count=100, start_box=((0.0, 0.0), (1.5, 1.5)))
+    assert Scenario(arena=ArenaConfig(size=2.0), robots=box).start_region == (
+        (0.02, 0.02),
+        (1.5, 1.5),
+    )

@@ -3,6 +3,7 @@
 import mujoco
 import numpy as np
 
+from masnet_mj.camera import top_down_view as camera_view
 from masnet_mj.naming import robot_prefix, source_prefix
 from masnet_mj.scenario import load_scenario
 from masnet_mj.simulation import Simulation
@@ -80,3 +81,31 @@ def test_source_markers_leave_the_robots_motion_unchanged():
     np.testing.assert_array_equal(marked.positions(), alone.positions())
     np.testing.assert_array_equal(marked.velocities(), alone.velocities())
     assert marked.contact_count == alone.contact_count > 0
+
+
+def test_arena_size_scales_walls_joint_ranges_and_camera():
+    world = World.build(np.array([[2.5, 2.5]]), np.zeros((0, 2)), arena_size=3.0)
+    m = world.model
+    np.testing.assert_allclose(m.jnt_range[:2], [[0.02, 2.98], [0.02, 2.98]])
+    plane = {name: m.geom(f"wall_{name}_collision").pos[:2] for name in ("west", "east", "north")}
+    np.testing.assert_allclose(plane["west"], [0.0, 1.5])
+    np.testing.assert_allclose(plane["east"], [3.0, 1.5])
+    np.testing.assert_allclose(plane["north"], [1.5, 3.0])
+    np.testing.assert_allclose(m.geom("wall_east").pos[:2], [3.01, 1.5])
+    np.testing.assert_allclose(m.geom("wall_east").size[1], 1.52)
+    np.testing.assert_allclose(m.geom("floor").size[:2], [1.5, 1.5])
+    x, y, height, fovy = camera_view(m)
+    # The camera sees the whole arena: half its view at floor level spans half the side.
+    assert (x, y) == (1.5, 1.5)
+    assert height * np.tan(np.radians(fovy / 2)) >= 1.5
+    # A robot pushed east stops at the scaled wall.
+    world.step(np.array([[0.2, 0.0]]), 500)
+    assert 2.9 < world.positions()[0, 0] <= 2.98 + 1e-3
+
+
+def test_unit_arena_is_the_model_files():
+    default = World.build(np.array([[0.5, 0.5]]), np.zeros((0, 2)))
+    unit = World.build(np.array([[0.5, 0.5]]), np.zeros((0, 2)), arena_size=1.0)
+    for attr in ("geom_pos", "geom_size", "jnt_range", "cam_pos", "light_pos"):
+        np.testing.assert_array_equal(getattr(default.model, attr), getattr(unit.model, attr))
+    np.testing.assert_allclose(default.model.cam_pos[0], [0.5, 0.5, 1.45])

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from masnet_mj.model_files import physics
 
-#: Side of the square arena V = (0, ARENA_SIZE)^2 [m]. The paper's region is the unit square.
+#: Default side of the square arena V = (0, size)^2 [m] (``arena.size``): the paper's unit
+#: square.
 ARENA_SIZE = 1.0
 #: Hull radius of a robot [m], read from ``models/robot.xml``.
 ROBOT_RADIUS = physics().hull_radius
@@ -13,26 +14,28 @@ ROBOT_RADIUS = physics().hull_radius
 Vec2 = tuple[float, float]
 
 
-def hull_region(box: tuple[Vec2, Vec2]) -> tuple[Vec2, Vec2]:
+def hull_region(box: tuple[Vec2, Vec2], size: float = ARENA_SIZE) -> tuple[Vec2, Vec2]:
     """``box`` shrunk so that a hull centred in it lies inside the arena.
 
     Args:
         box: ``((xmin, ymin), (xmax, ymax))`` [m].
+        size: Side of the arena [m].
 
     Returns:
         The shrunk box, same layout [m]; empty (min >= max) if no hull fits.
     """
     (x0, y0), (x1, y1) = box
-    lo, hi = ROBOT_RADIUS, ARENA_SIZE - ROBOT_RADIUS
+    lo, hi = ROBOT_RADIUS, size - ROBOT_RADIUS
     return (max(x0, lo), max(y0, lo)), (min(x1, hi), min(y1, hi))
 
 
-def in_arena(point: Vec2) -> bool:
-    """Whether ``point`` [m] lies in the closed arena [0, ARENA_SIZE]^2."""
-    return all(0.0 <= v <= ARENA_SIZE for v in point)
+def in_arena(point: Vec2, size: float = ARENA_SIZE) -> bool:
+    """Whether ``point`` [m] lies in the closed arena [0, size]^2."""
+    return all(0.0 <= v <= size for v in point)
 
 
-def hull_in_arena(point: Vec2) -> bool:
-    """Whether a hull centred at ``point`` [m] lies inside the arena (touching allowed)."""
-    lo, hi = ROBOT_RADIUS, ARENA_SIZE - ROBOT_RADIUS
+def hull_in_arena(point: Vec2, size: float = ARENA_SIZE) -> bool:
+    """Whether a hull centred at ``point`` [m] lies inside the arena of side ``size`` [m]
+    (touching allowed)."""
+    lo, hi = ROBOT_RADIUS, size - ROBOT_RADIUS
     return all(lo <= v <= hi for v in point)

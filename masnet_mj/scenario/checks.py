@@ -2,7 +2,9 @@
 
 Each config dataclass calls its section's check from ``__post_init__``, after
 :func:`~masnet_mj.scenario.values.check_fields` has checked every value on its own; checks that
-span sections (the robot count the graph needs, kd with mink) run in ``Scenario.__post_init__``.
+span sections (the robot count the graph needs, kd with mink, and everything measured against
+``arena.size``: positions in the arena, source margins, the start box) run in
+``Scenario.__post_init__``; they name the section whose key is at fault.
 A failure raises :class:`~masnet_mj.exceptions.ScenarioError` whose source is the class being
 built and whose key is the one to change.
 """
@@ -14,7 +16,8 @@ from typing import TYPE_CHECKING, NoReturn
 
 from masnet_mj.exceptions import ScenarioError
 from masnet_mj.policies.registry import policy_class
-from masnet_mj.scenario.arena import ARENA_SIZE, ROBOT_RADIUS, hull_in_arena, hull_region
+from masnet_mj.scenario.arena import ROBOT_RADIUS, hull_in_arena, hull_region, in_arena
+from masnet_mj.scenario.values import public_fields
 
 if TYPE_CHECKING:
     from masnet_mj.scenario.config import (
@@ -31,7 +34,7 @@ def _fail(source: object, key: str, reason: str, related: tuple[str, ...] = ()) 
 
 
 def check_sources(s: SourceConfig) -> None:
-    """Per-source plumes match the sources; moving sources keep off the walls."""
+    """Per-source plumes match the sources."""
     n_sources = len(s.positions)
     for key in ("amplitudes", "decays"):
         values = getattr(s, key)
@@ -42,10 +45,14 @@ def check_sources(s: SourceConfig) -> None:
                 f"has {len(values)} values for {n_sources} sources",
                 ("sources.positions",),
             )
-    if s.margin * 2 >= ARENA_SIZE:
+
+
+def check_source_margin(s: SourceConfig, size: float) -> None:
+    """Moving sources keep ``sources.margin`` off the walls of the arena of side ``size`` [m]."""
+    if s.margin * 2 >= size:
         _fail(s, "sources.margin", "leaves no room for the sources")
     if s.motion != "static":
-        lo, hi = s.margin, ARENA_SIZE - s.margin
+        lo, hi = s.margin, size - s.margin
         for i, (x, y) in enumerate(s.positions):
             if not (lo <= x <= hi and lo <= y <= hi):
                 _fail(
@@ -57,15 +64,25 @@ def check_sources(s: SourceConfig) -> None:
 
 
 def check_robots(r: RobotConfig) -> None:
-    """Given positions match the count, fit the arena and do not overlap; else the start box
-    is ordered and holds ``count`` robots ``min_separation`` apart."""
+    """Given positions match the count and do not overlap; the start box is ordered."""
     if r.positions is not None:
         _check_positions(r)
     (x0, y0), (x1, y1) = r.start_box
     if not (x0 < x1 and y0 < y1):
         _fail(r, "robots.start_box", "must be [[xmin, ymin], [xmax, ymax]] with min < max")
+
+
+def check_robots_fit(r: RobotConfig, size: float) -> None:
+    """Given positions keep their hulls in the arena of side ``size`` [m]; else the start box
+    holds ``count`` robots ``min_separation`` apart."""
     if r.positions is None:
-        _check_start_box_fits(r)
+        _check_start_box_fits(r, size)
+        return
+    for i, (x, y) in enumerate(r.positions):
+        if not hull_in_arena((x, y), size):
+            _fail(
+                r, "robots.positions", f"robot {i} at ({x}, {y}) leaves its hull outside the arena"
+            )
 
 
 def _check_positions(r: RobotConfig) -> None:
@@ -77,11 +94,6 @@ def _check_positions(r: RobotConfig) -> None:
             f"has {len(r.positions)} positions for robots.count = {r.count}",
             ("robots.count",),
         )
-    for i, (x, y) in enumerate(r.positions):
-        if not hull_in_arena((x, y)):
-            _fail(
-                r, "robots.positions", f"robot {i} at ({x}, {y}) leaves its hull outside the arena"
-            )
     for i in range(r.count):
         for j in range(i):
             (xi, yi), (xj, yj) = r.positions[i], r.positions[j]
@@ -89,8 +101,8 @@ def _check_positions(r: RobotConfig) -> None:
                 _fail(r, "robots.positions", f"robots {j} and {i} overlap")
 
 
-def _check_start_box_fits(r: RobotConfig) -> None:
-    (bx0, by0), (bx1, by1) = hull_region(r.start_box)
+def _check_start_box_fits(r: RobotConfig, size: float) -> None:
+    (bx0, by0), (bx1, by1) = hull_region(r.start_box, size)
     width, height = bx1 - bx0, by1 - by0
     if width <= 0 or height <= 0:
         _fail(r, "robots.start_box", "leaves no room for a hull inside the arena")
@@ -139,8 +151,35 @@ def check_policy(p: PolicyConfig) -> None:
         )
 
 
+def check_in_arena(section: object, prefix: str, size: float) -> None:
+    """Every point of ``section``'s ``in_arena`` fields lies in [0, size]^2.
+
+    Args:
+        section: A config dataclass (``SourceConfig``, ``RobotConfig``); named in the error.
+        prefix: Its table's name (``"sources"``), for the dotted key.
+        size: Side of the arena [m].
+    """
+    for fld in public_fields(type(section)):
+        value = getattr(section, fld.name)
+        if not fld.metadata.get("in_arena") or value is None:
+            continue
+        for i, point in enumerate(value):
+            if not in_arena(point, size):
+                _fail(
+                    section,
+                    f"{prefix}.{fld.name}[{i}]",
+                    f"({point[0]}, {point[1]}) is outside the arena [0, {size:g}]^2",
+                )
+
+
 def check_scenario(s: Scenario) -> None:
-    """Checks across sections: robots for the graph, kd for mink, the decision period."""
+    """Checks across sections: positions against the arena, robots for the graph, kd for
+    mink, the decision period."""
+    size = s.arena_size
+    check_in_arena(s.sources, "sources", size)
+    check_in_arena(s.robots, "robots", size)
+    check_source_margin(s.sources, size)
+    check_robots_fit(s.robots, size)
     if _uses_ba_graph(s.policy) and s.robots.count < 4:
         _fail(
             s,
@@ -163,7 +202,8 @@ def check_scenario(s: Scenario) -> None:
 
 def _whole_multiple(ratio: float) -> bool:
     # The ratio of decimal inputs is whole only up to rounding, hence the relative tolerance.
-    return ratio >= 1 - 1e-9 and abs(ratio - round(ratio)) <= 1e-6 * ratio
+    # The product of two large finite values can overflow to inf, which is not whole.
+    return math.isfinite(ratio) and ratio >= 1 - 1e-9 and abs(ratio - round(ratio)) <= 1e-6 * ratio
 
 
 def _uses_ba_graph(p: PolicyConfig) -> bool:

@@ -40,6 +40,18 @@ PAPER_SOURCES = ((0.3, 0.3), (0.3, 0.7), (0.7, 0.3), (0.7, 0.7))
 
 
 @dataclass(frozen=True)
+class ArenaConfig:
+    """The square arena V = (0, size)^2 that walls, joint ranges, sensors and sources follow."""
+
+    SECTION: ClassVar[str] = "arena"
+
+    size: float = field(default=ARENA_SIZE, metadata=meta(positive=True, doc="side [m]"))
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.SECTION)
+
+
+@dataclass(frozen=True)
 class FieldConfig:
     """Gas density phi(q) = sum_j A_j exp(-k_j |q - mu_j|^2) and the sensors' threshold s0."""
 
@@ -190,6 +202,7 @@ class Scenario:
     description: str = ""
     seed: int = field(default=0, metadata=meta(nonneg=True))
     duration: float = field(default=40.0, metadata=meta(positive=True, doc="[s]"))
+    arena: ArenaConfig = dataclasses.field(default_factory=ArenaConfig)
     field: FieldConfig = dataclasses.field(default_factory=FieldConfig)
     sensors: SensorConfig = dataclasses.field(default_factory=SensorConfig)
     sources: SourceConfig = dataclasses.field(default_factory=SourceConfig)
@@ -206,8 +219,8 @@ class Scenario:
 
     @property
     def arena_size(self) -> float:
-        """Side of the square arena (0, arena_size)^2 [m]."""
-        return ARENA_SIZE
+        """Side of the square arena (0, arena_size)^2 [m] (``arena.size``)."""
+        return self.arena.size
 
     def resolved_seed(self, explicit: int | None) -> int:
         """A concern's own seed (``sensors.noise_seed``, ...) if given, else the scenario's."""
@@ -216,7 +229,7 @@ class Scenario:
     @property
     def start_region(self) -> tuple[Vec2, Vec2]:
         """``robots.start_box`` shrunk so that a hull centred in it lies inside the arena [m]."""
-        return hull_region(self.robots.start_box)
+        return hull_region(self.robots.start_box, self.arena_size)
 
     @property
     def n_ticks(self) -> int:

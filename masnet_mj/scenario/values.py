@@ -25,7 +25,6 @@ from typing import Any, Literal, NoReturn, Union
 
 from masnet_mj.exceptions import PolicyError, ScenarioError
 from masnet_mj.policies.registry import policy_class
-from masnet_mj.scenario.arena import ARENA_SIZE, in_arena
 
 #: Longest scenario name: it names a folder, and file systems allow 255 bytes.
 MAX_NAME_LENGTH = 100
@@ -49,7 +48,8 @@ def meta(
         positive: Numbers (and each number of a list) must be > 0.
         nonneg: Numbers must be >= 0.
         unit: Numbers must be <= 1.
-        in_arena: Each point (x, y) must lie in the arena [0, ARENA_SIZE]^2.
+        in_arena: Each point (x, y) must lie in the arena [0, arena.size]^2; checked across
+            sections, by :func:`~masnet_mj.scenario.checks.check_in_arena`, once the arena is known.
         policy: The string must name a registered policy.
         plain_name: The string must be a plain file name (it names the output folder).
         doc: Meaning and unit, for readers of the schema.
@@ -137,8 +137,6 @@ def _coerce_tuple(value: Any, tp: Any, meta: Any, source: str, key: str) -> tupl
         coerce(v, a, meta, source, f"{key}[{i}]")
         for i, (v, a) in enumerate(zip(value, item_types, strict=True))
     )
-    if meta.get("in_arena") and args == (float, float) and not in_arena(result):
-        _fail(source, key, f"({result[0]}, {result[1]}) is outside the arena [0, {ARENA_SIZE:g}]^2")
     return result
 
 
