@@ -1,8 +1,9 @@
 """The MuJoCo world: the arena scene, N attached robots and one mocap marker per source.
 
 The only module that talks to MuJoCo. The scene is built with :class:`mujoco.MjSpec` by
-attaching copies of ``models/robot.xml`` and ``models/source.xml`` to ``models/arena.xml``
-(prefixes ``robot_00/``, ``source_00/``, ... from :mod:`masnet_mj.naming`), compiled once; ids
+adding copies of ``models/robot.xml`` and ``models/source.xml`` to ``models/arena.xml``
+(prefixes ``robot_00/``, ``source_00/``, ... from :mod:`masnet_mj.naming`;
+:mod:`masnet_mj.spec_copy` does what ``MjSpec.attach`` would, faster), compiled once; ids
 and addresses are cached by name. The model files are the one home of the physics (timestep,
 force range); :meth:`World.build` replaces them only when asked.
 """
@@ -15,7 +16,8 @@ import mujoco
 import numpy as np
 
 from masnet_mj.model_files import models_dir
-from masnet_mj.naming import robot_name, robot_prefix, source_name, source_prefix
+from masnet_mj.naming import robot_prefix, source_prefix
+from masnet_mj.spec_copy import copy_model
 
 #: Side of the arena that ``models/arena.xml`` describes [m].
 MODEL_ARENA_SIZE = 1.0
@@ -75,16 +77,14 @@ def build_spec(
     for key in list(robot.keys):
         robot.delete(key)
     source = mujoco.MjSpec.from_file(str(folder / "source.xml"))
-    spec.copy_during_attach = True  # each attach takes its own copy of the robot or marker
-    # Every copy is attached at the origin: a robot's slide joints' qpos is then its world
-    # position, and a marker's mocap_pos its world position. Robots come first, then markers:
-    # the order of bodies and geoms is the order of collision detection.
+    # Every copy sits at the origin: a robot's slide joints' qpos is then its world position,
+    # and a marker's mocap_pos its world position. Robots come first, then markers: the order
+    # of bodies and geoms is the order of collision detection. copy_model gives the model that
+    # spec.attach would, in time linear in the robots rather than quadratic.
     for i in range(n_robots):
-        frame = spec.worldbody.add_frame(name=f"{robot_name(i)}_frame")
-        spec.attach(robot, prefix=robot_prefix(i), frame=frame)
+        copy_model(spec, robot, robot_prefix(i))
     for j in range(n_sources):
-        frame = spec.worldbody.add_frame(name=f"{source_name(j)}_frame")
-        spec.attach(source, prefix=source_prefix(j), frame=frame)
+        copy_model(spec, source, source_prefix(j))
     return spec
 
 
@@ -229,17 +229,28 @@ class World:
             self.data.mocap_pos[self.mocap_ids, :2] = positions
 
     def step(self, force: np.ndarray, n_steps: int) -> None:
-        """Hold the motor forces for n_steps physics steps.
+        """Hold the motor forces for n_steps physics steps (one ``mj_step`` call).
+
+        Robot-robot contacts are counted at every step, exactly as a loop of single steps
+        would: MuJoCo's control callback runs inside each step, after collision detection, and
+        sees that step's contacts (the ones ``data.contact`` holds after it).
 
         Args:
             force: Shape (n, 2) [N]; MuJoCo clamps it to ctrlrange as well.
-            n_steps: Number of mj_step calls.
+            n_steps: Number of physics steps.
         """
         self.data.ctrl[self.actuator_ids] = force
-        for _ in range(n_steps):
-            mujoco.mj_step(self.model, self.data)
-            if self.data.ncon:
-                self.contact_count += self.robot_contacts()
+        previous = mujoco.get_mjcb_control()
+        mujoco.set_mjcb_control(self._count_contacts)
+        try:
+            mujoco.mj_step(self.model, self.data, nstep=n_steps)
+        finally:
+            mujoco.set_mjcb_control(previous)
+
+    def _count_contacts(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        # Our own model and data; the callback's arguments are the same ones.
+        if self.data.ncon:
+            self.contact_count += self.robot_contacts()
 
     def robot_contacts(self) -> int:
         """Robot-robot contacts in the current state."""

@@ -13,7 +13,8 @@ from masnet_mj.simulation import Simulation, make_reference_filter
 from masnet_mj.world import World
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
-SHIPPED = sorted(SCENARIOS.glob("*.toml"))
+# The paper's scenarios; the swarm ones are benchmarks (benchmarks/run.py), too big to run here.
+SHIPPED = sorted(SCENARIOS.glob("paper-*.toml"))
 HULL_DIAMETER = 2 * ROBOT_RADIUS
 SEED = 0
 

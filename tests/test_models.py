@@ -18,7 +18,8 @@ from masnet_mj.simulation import Simulation
 from masnet_mj.world import models_dir
 
 MODEL_FILES = sorted(models_dir().glob("*.xml"))
-SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "scenarios").glob("*.toml"))
+# The paper's scenarios; the swarm ones are benchmarks (benchmarks/run.py), too big to run here.
+SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "scenarios").glob("paper-*.toml"))
 SEED = 0
 
 

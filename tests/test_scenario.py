@@ -1,5 +1,6 @@
 import dataclasses
 
+import numpy as np
 import pytest
 
 from masnet_mj.exceptions import ScenarioError
@@ -20,7 +21,7 @@ def _error(tmp_path, text, overrides=()):
 
 
 def test_shipped_scenarios_load(scenario_dir):
-    for path in sorted(scenario_dir.glob("*.toml")):
+    for path in sorted(scenario_dir.glob("paper-*.toml")):
         s = load_scenario(path)
         assert s.name == path.stem
         assert s.robots.count == 12
@@ -171,3 +172,20 @@ def test_a_scenario_file_is_read_no_further_than_its_bound(tmp_path):
     with pytest.raises(ScenarioError) as info:
         load_scenario("/dev/zero")
     assert str(info.value) == "/dev/zero: is larger than 1 MiB"
+
+
+@pytest.mark.parametrize("count", [100, 300, 1000])
+def test_swarm_scenarios_scale_the_paper_up(scenario_dir, count):
+    from masnet_mj.layout import start_positions
+
+    s = load_scenario(scenario_dir / f"swarm-{count}.toml")
+    assert s.name == f"swarm-{count}" and s.robots.count == count
+    # The paper's density, 12 robots per square metre, to within a fifth.
+    assert 0.8 < count / s.arena_size**2 / 12 < 1.25
+    assert s.sensors.n_sensors == pytest.approx(1000 * count, rel=0.01)
+    assert len(s.sources.positions) >= 9 and len(set(s.source_decays())) > 1
+    assert (s.safety.mode, s.policy.algorithm) == ("mink", "consensus")
+    start = start_positions(s)
+    (x0, y0), (x1, y1) = s.start_region
+    assert np.all((start >= (x0, y0)) & (start <= (x1, y1)))
+    assert x1 <= s.arena_size / 4  # packed in the south-west corner, as in the paper

@@ -7,11 +7,11 @@ from masnet_mj.camera import top_down_view as camera_view
 from masnet_mj.naming import robot_prefix, source_prefix
 from masnet_mj.scenario import load_scenario
 from masnet_mj.simulation import Simulation
-from masnet_mj.world import World, models_dir
+from masnet_mj.world import World, build_spec, models_dir
 
 
 def test_every_shipped_scenario_compiles_and_steps_without_warning(scenario_dir):
-    for path in sorted(scenario_dir.glob("*.toml")):
+    for path in sorted(scenario_dir.glob("paper-*.toml")):
         result = Simulation(load_scenario(path, duration=1.0)).run()
         assert result.warnings == [], path.name
         assert len(result.times) == 51
@@ -109,3 +109,61 @@ def test_unit_arena_is_the_model_files():
     for attr in ("geom_pos", "geom_size", "jnt_range", "cam_pos", "light_pos"):
         np.testing.assert_array_equal(getattr(default.model, attr), getattr(unit.model, attr))
     np.testing.assert_allclose(default.model.cam_pos[0], [0.5, 0.5, 1.45])
+
+
+def _attached_spec(n_robots: int, n_sources: int) -> mujoco.MjSpec:
+    """The scene as MjSpec.attach builds it: the reference for the copied scene."""
+    spec = mujoco.MjSpec.from_file(str(models_dir() / "arena.xml"))
+    robot = mujoco.MjSpec.from_file(str(models_dir() / "robot.xml"))
+    for key in list(robot.keys):
+        robot.delete(key)
+    source = mujoco.MjSpec.from_file(str(models_dir() / "source.xml"))
+    spec.copy_during_attach = True
+    for i in range(n_robots):
+        spec.attach(robot, prefix=robot_prefix(i), frame=spec.worldbody.add_frame())
+    for j in range(n_sources):
+        spec.attach(source, prefix=source_prefix(j), frame=spec.worldbody.add_frame())
+    return spec
+
+
+def test_copied_scene_compiles_to_the_attached_one():
+    copied = build_spec(30, 3).compile()
+    attached = _attached_spec(30, 3).compile()
+    assert copied.names == attached.names
+    compared = 0
+    for attr in dir(attached):
+        value = getattr(attached, attr, None)
+        if attr.startswith("_") or not isinstance(value, np.ndarray | int | float):
+            continue
+        np.testing.assert_array_equal(getattr(copied, attr), value, err_msg=attr)
+        compared += 1
+    assert compared > 100
+
+
+def _push_together(world: World, step) -> list[int]:
+    """Contact counts per tick while three robots are pushed into each other, then apart."""
+    counts = []
+    for tick in range(60):
+        inward = tick < 30
+        force = np.array([[0.2, 0.0], [0.0, 0.0], [-0.2, 0.0]]) * (1 if inward else -1)
+        step(world, force)
+        counts.append(world.contact_count)
+    return counts
+
+
+def test_one_call_of_nstep_counts_the_contacts_of_every_step():
+    start = np.array([[0.3, 0.5], [0.5, 0.5], [0.7, 0.5]])
+
+    def single_steps(world: World, force: np.ndarray) -> None:
+        world.data.ctrl[world.actuator_ids] = force
+        for _ in range(5):
+            mujoco.mj_step(world.model, world.data)
+            world.contact_count += world.robot_contacts()
+
+    looped, batched = World.build(start, np.zeros((0, 2))), World.build(start, np.zeros((0, 2)))
+    expected = _push_together(looped, single_steps)
+    assert _push_together(batched, lambda w, f: w.step(f, 5)) == expected
+    assert expected[-1] > 0
+    np.testing.assert_array_equal(batched.data.qpos, looped.data.qpos)
+    np.testing.assert_array_equal(batched.data.qvel, looped.data.qvel)
+    assert mujoco.get_mjcb_control() is None  # the counting callback is removed again
