@@ -6,9 +6,9 @@ polygon clipping. Plain numpy and scipy.
 
 :func:`voronoi_neighbours` gives the neighbour pairs alone, with array operations on qhull's
 diagram (about n log n, qhull's cost); :func:`bounded_voronoi` is the reference, which also
-builds every cell with a loop in Python. Both keep a pair iff its Voronoi ridge is longer than
-``_MIN_RIDGE``; tests check they agree on random and near-degenerate configurations
-(tests/test_voronoi.py).
+builds every cell (all sorted at once, no loop in Python per cell). Both keep a pair iff its
+Voronoi ridge is longer than ``_MIN_RIDGE``; tests check they agree on random and
+near-degenerate configurations (tests/test_voronoi.py).
 """
 
 from __future__ import annotations
@@ -55,13 +55,7 @@ def bounded_voronoi(points: np.ndarray, size: float = 1.0) -> BoundedVoronoi:
         vor = Voronoi(mirrored)
     except QhullError as exc:
         raise ValueError(f"Voronoi diagram failed (coincident generators?): {exc}") from None
-    cells = []
-    for i in range(n):
-        region = vor.regions[vor.point_region[i]]
-        poly = vor.vertices[region]
-        centre = poly.mean(axis=0)
-        order = np.argsort(np.arctan2(poly[:, 1] - centre[1], poly[:, 0] - centre[0]))
-        cells.append(np.clip(poly[order], 0.0, size))
+    cells = _cells(vor, n, size)
     ridges = vor.ridge_points
     inside = np.flatnonzero((ridges[:, 0] < n) & (ridges[:, 1] < n))
     # Ridges between two original generators are bounded: both vertex ids are valid.
@@ -106,6 +100,26 @@ def voronoi_neighbours(points: np.ndarray, size: float = 1.0) -> np.ndarray:
     pairs = np.sort(ridges[inside][length > _MIN_RIDGE], axis=1)
     order = np.lexsort((pairs[:, 1], pairs[:, 0]))
     return pairs[order].astype(np.intp)
+
+
+def _cells(vor: Voronoi, n: int, size: float) -> list[np.ndarray]:
+    """The regions of the first ``n`` generators as counter-clockwise polygons in the square.
+
+    Each region's vertices sorted by angle about their mean, all regions at once: one sort
+    of (region, angle) keys rather than a loop in Python per cell. The regions of original
+    generators are bounded (the mirror images surround them), so no vertex id is -1.
+    """
+    regions = [vor.regions[k] for k in vor.point_region[:n]]
+    counts = np.fromiter((len(r) for r in regions), dtype=np.intp, count=n)
+    ids = np.fromiter((v for r in regions for v in r), dtype=np.intp, count=int(counts.sum()))
+    vertices = vor.vertices[ids]
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    # Summed row after row in each region, as poly.mean(axis=0) sums: the same centres.
+    centres = np.add.reduceat(vertices, starts, axis=0) / counts[:, None]
+    offset = vertices - np.repeat(centres, counts, axis=0)
+    angle = np.arctan2(offset[:, 1], offset[:, 0])
+    order = np.lexsort((angle, np.repeat(np.arange(n), counts)))
+    return np.split(np.clip(vertices[order], 0.0, size), starts[1:])
 
 
 def _mirrored(points: np.ndarray, size: float) -> np.ndarray:

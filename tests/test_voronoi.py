@@ -103,3 +103,28 @@ def test_fast_neighbours_follow_the_arena_size() -> None:
 
 def test_fast_neighbours_of_one_generator_are_none() -> None:
     assert voronoi_neighbours(np.array([[0.3, 0.6]])).shape == (0, 2)
+
+
+def _cells_one_by_one(points: np.ndarray, size: float = 1.0) -> list[np.ndarray]:
+    """The cells as the first version built them: a loop in Python over the regions."""
+    from masnet_mj.voronoi import Voronoi, _mirrored
+
+    vor = Voronoi(_mirrored(points, size))
+    cells = []
+    for i in range(len(points)):
+        poly = vor.vertices[vor.regions[vor.point_region[i]]]
+        centre = poly.mean(axis=0)
+        order = np.argsort(np.arctan2(poly[:, 1] - centre[1], poly[:, 0] - centre[0]))
+        cells.append(np.clip(poly[order], 0.0, size))
+    return cells
+
+
+@pytest.mark.parametrize("n", [2, 12, 1000])
+def test_cells_sorted_at_once_equal_the_cells_sorted_one_by_one(n: int) -> None:
+    rng = np.random.default_rng(n)
+    for name, points in _layouts(n, rng).items():
+        expected = _cells_one_by_one(points)
+        actual = bounded_voronoi(points).cells
+        assert len(actual) == len(expected), name
+        for a, e in zip(actual, expected, strict=True):
+            np.testing.assert_array_equal(a, e, err_msg=name)
