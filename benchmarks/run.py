@@ -21,6 +21,9 @@ Prints ONE JSON object on stdout (progress goes to stderr):
   "none"``.
 - ``overhead_ratio``: that run's wall time over a bare loop of the same number of ``mj_step``
   calls, measured alternately with it.
+- ``swarm_loop`` (with ``--swarm``): the full loop's time per control tick by stage at 12,
+  100, 300 and 1000 robots, and each configuration's peak memory, from
+  ``benchmarks/swarm_loop.py`` (one subprocess per configuration; about ten minutes).
 - ``exact_vs_discrete_ratio``: wall time of ``cvt-exact`` over ``cvt`` on ``paper-static-cvt``,
   run alternately in this process, and the mean distance between their final positions.
 
@@ -44,6 +47,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # the checkout's package first, whatever is installed
+
+import swarm_loop  # noqa: E402  (benchmarks/, this script's folder)
 
 from masnet_mj import control  # noqa: E402
 from masnet_mj.field import sensor_readings  # noqa: E402
@@ -306,6 +311,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats and ticks")
     parser.add_argument("--repeats", type=int, help="repeats of each whole run (default 5, 1)")
+    parser.add_argument("--swarm", action="store_true", help="also the loop at swarm scale")
     args = parser.parse_args(argv)
     repeats = args.repeats or (1 if args.quick else 5)
     tick_counts = {"12x1e4": 250, "100x1e5": 100, "1000x1e6": 40}
@@ -340,6 +346,10 @@ def main(argv: list[str] | None = None) -> int:
         "control_tick_1000x1e6_le_100ms": ticks["1000x1e6"] <= 100.0,
         "realtime_factor_ge_100": report["realtime_factor"] >= 100.0,
     }
+    if args.swarm:
+        log("the full loop at swarm scale ...")
+        report["swarm_loop"] = swarm_loop.run_all()
+        report["goals"].update(swarm_loop.goals(report["swarm_loop"]))
     info["loadavg_end"] = list(os.getloadavg())
     report["machine"] = info
     report["settings"] = {
