@@ -2,11 +2,11 @@
 
 The module that builds and steps the scene (the safety package reads the compiled model through
 mink, the camera renders a copy of it; the plain-numpy parts never import MuJoCo). The scene
-is built with :class:`mujoco.MjSpec` by attaching copies of ``models/robot.xml`` and
+is built with :class:`mujoco.MjSpec` by adding copies of ``models/robot.xml`` and
 ``models/source.xml`` to ``models/arena.xml`` (prefixes ``robot_00/``, ``source_00/``, ... from
-:mod:`masnet_mj.naming`), compiled once; ids and addresses are cached by name. The model files
-are the one home of the physics (timestep, force range); :meth:`World.build` replaces them only
-when asked.
+:mod:`masnet_mj.naming`; :mod:`masnet_mj.spec_copy` does what ``MjSpec.attach`` would, faster),
+compiled once; ids and addresses are cached by name. The model files are the one home of the
+physics (timestep, force range); :meth:`World.build` replaces them only when asked.
 """
 
 from __future__ import annotations
@@ -17,7 +17,11 @@ import mujoco
 import numpy as np
 
 from masnet_mj.model_files import models_dir
-from masnet_mj.naming import robot_name, robot_prefix, source_name, source_prefix
+from masnet_mj.naming import robot_prefix, source_prefix
+from masnet_mj.spec_copy import copy_model
+
+#: Side of the arena that ``models/arena.xml`` describes [m].
+MODEL_ARENA_SIZE = 1.0
 
 #: MuJoCo's warning texts since the process started, at most MAX_MESSAGES of them. MuJoCo
 #: would otherwise append them to ``MUJOCO_LOG.TXT`` in the working directory.
@@ -39,6 +43,7 @@ def build_spec(
     *,
     timestep: float | None = None,
     force_limit: float | None = None,
+    arena_size: float = MODEL_ARENA_SIZE,
 ) -> mujoco.MjSpec:
     """The scene spec: the arena, n_robots copies of the robot and n_sources source markers.
 
@@ -50,6 +55,8 @@ def build_spec(
         n_sources: Number of source markers (mocap bodies ``source_00/marker``, ...).
         timestep: Physics step [s]; None keeps the arena's.
         force_limit: Motor ctrlrange, +-force_limit [N]; None keeps the robot's.
+        arena_size: Side of the arena [m]: the walls, floor, light and camera are scaled from
+            ``models/arena.xml``'s unit square and each slide joint ranges over [r, size - r].
     """
     folder = models_dir()
     spec = mujoco.MjSpec.from_file(str(folder / "arena.xml"))
@@ -59,22 +66,52 @@ def build_spec(
     if force_limit is not None:
         for actuator in robot.actuators:
             actuator.ctrlrange = [-force_limit, force_limit]
+    # The model files are the 1 m arena; only another size is written over them, so the
+    # paper's scenes compile from the files' own numbers.
+    if arena_size != MODEL_ARENA_SIZE:
+        scale_arena(spec, arena_size / MODEL_ARENA_SIZE)
+        radius = float(robot.geom("hull").size[0])
+        for joint in robot.joints:
+            joint.range = [radius, arena_size - radius]
     # The robot's "home" key would be copied per robot, with every other robot at qpos 0
     # (outside its joint range); the world's start state is set by World.reset instead.
     for key in list(robot.keys):
         robot.delete(key)
     source = mujoco.MjSpec.from_file(str(folder / "source.xml"))
-    spec.copy_during_attach = True  # each attach takes its own copy of the robot or marker
-    # Every copy is attached at the origin: a robot's slide joints' qpos is then its world
-    # position, and a marker's mocap_pos its world position. Robots come first, then markers:
-    # the order of bodies and geoms is the order of collision detection.
+    # Every copy sits at the origin: a robot's slide joints' qpos is then its world position,
+    # and a marker's mocap_pos its world position. Robots come first, then markers: the order
+    # of bodies and geoms is the order of collision detection. copy_model gives the model that
+    # spec.attach would, in time linear in the robots rather than quadratic.
     for i in range(n_robots):
-        frame = spec.worldbody.add_frame(name=f"{robot_name(i)}_frame")
-        spec.attach(robot, prefix=robot_prefix(i), frame=frame)
+        copy_model(spec, robot, robot_prefix(i))
     for j in range(n_sources):
-        frame = spec.worldbody.add_frame(name=f"{source_name(j)}_frame")
-        spec.attach(source, prefix=source_prefix(j), frame=frame)
+        copy_model(spec, source, source_prefix(j))
     return spec
+
+
+def scale_arena(spec: mujoco.MjSpec, factor: float) -> None:
+    """Stretch the arena's floor, walls, light and camera in the plane by ``factor``.
+
+    Positions scale in x and y (the camera and light also in height, so the camera's fixed
+    field of view frames the whole arena); the walls' lengths scale, their thickness and
+    height do not.
+    """
+    for geom in spec.worldbody.geoms:
+        geom.pos[:2] = geom.pos[:2] * factor
+        if geom.name.endswith("_collision"):
+            geom.size[0] = geom.size[0] * factor  # the plane's drawn half-length
+        elif geom.name == "floor":
+            geom.size[:2] = geom.size[:2] * factor
+        else:  # a wall box: its long half-side is the half side plus the corner overlap
+            long, short = (0, 1) if geom.size[0] > geom.size[1] else (1, 0)
+            geom.size[long] = geom.size[long] + MODEL_ARENA_SIZE / 2 * (factor - 1)
+            # The wall stays outside the arena: its centre is a half-thickness beyond the side.
+            if geom.pos[short] > 0:
+                geom.pos[short] = MODEL_ARENA_SIZE * factor + geom.size[short]
+            else:
+                geom.pos[short] = -geom.size[short]
+    for item in (*spec.worldbody.lights, *spec.worldbody.cameras):
+        item.pos = item.pos * factor
 
 
 @dataclass
@@ -115,6 +152,7 @@ class World:
         *,
         timestep: float | None = None,
         force_limit: float | None = None,
+        arena_size: float = MODEL_ARENA_SIZE,
     ) -> World:
         """Compile the scene with robots and sources at rest at the given positions.
 
@@ -123,9 +161,10 @@ class World:
             source_positions: Shape (s, 2) [m].
             timestep: Physics step [s]; None keeps ``models/arena.xml``'s.
             force_limit: Motor limit [N]; None keeps ``models/robot.xml``'s.
+            arena_size: Side of the arena [m] (``arena.size``).
         """
         n, s = len(robot_positions), len(source_positions)
-        spec = build_spec(n, s, timestep=timestep, force_limit=force_limit)
+        spec = build_spec(n, s, timestep=timestep, force_limit=force_limit, arena_size=arena_size)
         model = spec.compile()
         name = mujoco.mj_name2id
         obj = mujoco.mjtObj
@@ -191,17 +230,28 @@ class World:
             self.data.mocap_pos[self.mocap_ids, :2] = positions
 
     def step(self, force: np.ndarray, n_steps: int) -> None:
-        """Hold the motor forces for n_steps physics steps.
+        """Hold the motor forces for n_steps physics steps (one ``mj_step`` call).
+
+        Robot-robot contacts are counted at every step, exactly as a loop of single steps
+        would: MuJoCo's control callback runs inside each step, after collision detection, and
+        sees that step's contacts (the ones ``data.contact`` holds after it).
 
         Args:
             force: Shape (n, 2) [N]; MuJoCo clamps it to ctrlrange as well.
-            n_steps: Number of mj_step calls.
+            n_steps: Number of physics steps.
         """
         self.data.ctrl[self.actuator_ids] = force
-        for _ in range(n_steps):
-            mujoco.mj_step(self.model, self.data)
-            if self.data.ncon:
-                self.contact_count += self.robot_contacts()
+        previous = mujoco.get_mjcb_control()
+        mujoco.set_mjcb_control(self._count_contacts)
+        try:
+            mujoco.mj_step(self.model, self.data, nstep=n_steps)
+        finally:
+            mujoco.set_mjcb_control(previous)
+
+    def _count_contacts(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        # Our own model and data; the callback's arguments are the same ones.
+        if self.data.ncon:
+            self.contact_count += self.robot_contacts()
 
     def robot_contacts(self) -> int:
         """Robot-robot contacts in the current state."""

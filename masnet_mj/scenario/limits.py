@@ -23,6 +23,8 @@ MAX_TICKS = 10**8
 MAX_SUBSTEPS = 10**4
 #: Physics steps in one run.
 MAX_PHYSICS_STEPS = 10**10
+#: Side of the largest arena [m]: far beyond any swarm, well below overflow of size^2.
+MAX_ARENA_SIZE = 1e4
 #: Robots in one scene (MuJoCo's arrays and the safety layer grow with them).
 MAX_ROBOTS = 10**5
 #: Bytes the loop keeps per sensor: position, reading, assignment, the tracker's margin,
@@ -69,6 +71,8 @@ def check_limits(s: Scenario) -> None:
             f"{MAX_PHYSICS_STEPS:.0e}",
             ("control.rate", "control.timestep"),
         )
+    if s.arena_size > MAX_ARENA_SIZE:
+        _fail("arena.size", f"{s.arena_size:g} m; at most {MAX_ARENA_SIZE:g} m")
     if s.robots.count > MAX_ROBOTS:
         _fail("robots.count", f"{s.robots.count} robots; at most {MAX_ROBOTS}")
     memory = machine_memory()
