@@ -14,7 +14,7 @@ import sys
 from collections.abc import Sequence
 
 from masnet_mj import stopping
-from masnet_mj.cli import compare, run, scenarios, video, view
+from masnet_mj.cli import compare, run, scenarios, sweep, video, view
 from masnet_mj.cli.common import EXIT_BAD_INPUT
 from masnet_mj.exceptions import MasnetError
 
@@ -23,6 +23,7 @@ COMMANDS = {
     "run": run,
     "compare": compare,
     "scenarios": scenarios,
+    "sweep": sweep,
     "view": view,
     "video": video,
 }

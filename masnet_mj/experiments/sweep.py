@@ -1,0 +1,183 @@
+"""A whole sweep: its spec built from what the user gave, its runs, its tables.
+
+``DIR/sweep.json`` (the spec and provenance) is written first, then each run into
+``DIR/runs/<run_id>/``, then ``runs.csv`` and ``aggregate.csv`` (and, with a baseline,
+``paired.csv`` and ``paired_aggregate.csv``), also after a stop signal, over what ran: a
+second sweep into the same ``DIR`` resumes.
+
+Exit status (:attr:`SweepOutcome.exit_status`): 0 if every run completed; 3 if some diverged
+or failed (bad input for a grid point, a world that cannot be built); 128 + the signal if the
+sweep was stopped.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from masnet_mj import stopping
+from masnet_mj.exceptions import MasnetError
+from masnet_mj.experiments import backends
+from masnet_mj.experiments.runner import record, scalars
+from masnet_mj.experiments.spec import SweepSpec, Task, label_scenarios, parse_grid, parse_seeds
+from masnet_mj.experiments.tables import aggregate_rows, paired_rows, runs_rows, write_table
+from masnet_mj.output import json_text, probe_folder, provenance, write_atomic
+from masnet_mj.scenario import load_scenario, resolve_scenario
+
+EXIT_OK = 0
+EXIT_SOME_FAILED = 3
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    """What a sweep did.
+
+    Attributes:
+        columns: The columns of ``runs.csv``.
+        rows: Its rows, one per run, values as Python objects (None for empty cells).
+        signum: The signal that stopped the sweep, or None.
+    """
+
+    columns: list[str]
+    rows: list[dict[str, Any]]
+    signum: int | None
+
+    @property
+    def exit_status(self) -> int:
+        if self.signum is not None:
+            return stopping.exit_status(self.signum)
+        if any(row["status"] != "complete" for row in self.rows):
+            return EXIT_SOME_FAILED
+        return EXIT_OK
+
+
+def build_spec(
+    scenarios: Sequence[str | Path],
+    seeds: str | Sequence[int],
+    grid: Sequence[str] = (),
+    overrides: Sequence[str] = (),
+    duration: float | None = None,
+    baseline: str | Path | None = None,
+) -> SweepSpec:
+    """The spec of a sweep; each scenario is loaded once (with ``overrides``) for its name.
+
+    Raises:
+        MasnetError: A scenario that does not load, a bad ``--seeds`` or ``--grid``.
+    """
+    if not scenarios:
+        raise MasnetError("sweep: no scenario given")
+    seed_list = parse_seeds(seeds) if isinstance(seeds, str) else [int(s) for s in seeds]
+    if not seed_list:
+        raise MasnetError("--seeds: no seed given")
+    grid_items = parse_grid(list(grid))
+    paths = [resolve_scenario(given) for given in scenarios]
+    base_path = resolve_scenario(baseline) if baseline is not None else None
+    base_index = None
+    if base_path is not None:
+        same = [i for i, p in enumerate(paths) if p.resolve() == base_path.resolve()]
+        base_index = same[0] if same else len(paths)
+        if not same:
+            paths.append(base_path)
+    named = [(load_scenario(p, overrides, duration=duration).name, p) for p in paths]
+    labels = label_scenarios(named)
+    return SweepSpec(
+        scenarios=tuple(labels),
+        seeds=tuple(seed_list),
+        grid=tuple((key, tuple(values)) for key, values in grid_items),
+        overrides=tuple(overrides),
+        duration=duration,
+        baseline=labels[base_index][0] if base_index is not None else None,
+    )
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out: Path,
+    *,
+    jobs: int | None = None,
+    backend: str = "local",
+    ray_address: str | None = None,
+    progress: bool = False,
+) -> SweepOutcome:
+    """Run every task of ``spec`` not yet complete in ``out``, then write the tables.
+
+    Raises:
+        MasnetError: ``out`` cannot be written, an unknown backend, Ray missing.
+    """
+    if backend not in backends.BACKENDS:
+        raise MasnetError(
+            f"--backend {backend}: unknown backend. Available: {', '.join(backends.BACKENDS)}"
+        )
+    if jobs is not None and jobs < 1:
+        raise MasnetError(f"--jobs: must be at least 1, got {jobs}")
+    if backend == "ray":
+        backends.ray_module()  # fails now, before any file is written
+    jobs = jobs or backends.default_jobs()
+    probe_folder(out, "--out")
+    document = spec.document() | {"backend": backend, "jobs": jobs, "ray_address": ray_address}
+    write_atomic(out / "sweep.json", json_text(document | {"provenance": provenance()}))
+    tasks = spec.tasks()
+    runs_dir = str((out / "runs").resolve())
+    records: dict[str, dict[str, Any]] = {}
+    signum = _execute(tasks, runs_dir, jobs, backend, ray_address, records, progress)
+    for task in tasks:
+        if task.run_id not in records:
+            records[task.run_id] = _not_recorded(task, Path(runs_dir))
+    columns, rows = runs_rows(spec, tasks, records)
+    with stopping.deferred():
+        write_tables(out, spec, columns, rows)
+    return SweepOutcome(columns, rows, signum)
+
+
+def _execute(
+    tasks: list[Task],
+    runs_dir: str,
+    jobs: int,
+    backend: str,
+    ray_address: str | None,
+    records: dict[str, dict[str, Any]],
+    progress: bool,
+) -> int | None:
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(tasks), unit="run", desc="sweep", disable=None if progress else True)
+
+    def done(task: Task, rec: dict[str, Any]) -> None:
+        records[task.run_id] = rec
+        bar.update(1)
+        bad = sum(r["status"] != "complete" for r in records.values())
+        if bad:
+            bar.set_postfix(not_complete=bad)
+
+    try:
+        if backend == "ray":
+            return backends.run_ray(tasks, runs_dir, jobs, ray_address, done)
+        return backends.run_local(tasks, runs_dir, jobs, done)
+    finally:
+        bar.close()
+
+
+def _not_recorded(task: Task, runs_dir: Path) -> dict[str, Any]:
+    """The record of a task the stopped sweep has no answer for: its folder's, or not run."""
+    try:
+        summary = json.loads((runs_dir / task.run_id / "summary.json").read_text("utf-8"))
+    except (OSError, ValueError):
+        return record(task, "interrupted", "not run: the sweep was stopped")
+    status = summary.get("status", "interrupted")
+    return {**record(task, status, "stopped with the sweep", summary), "summary": scalars(summary)}
+
+
+def write_tables(
+    out: Path, spec: SweepSpec, columns: list[str], rows: list[dict[str, Any]]
+) -> None:
+    """``runs.csv``, ``aggregate.csv`` and, with a baseline, the paired tables."""
+    keys = spec.grid_keys
+    write_table(out / "runs.csv", columns, rows)
+    write_table(out / "aggregate.csv", *aggregate_rows(rows, keys))
+    if spec.baseline is not None:
+        paired_columns, paired = paired_rows(rows, keys, spec.baseline)
+        write_table(out / "paired.csv", paired_columns, paired)
+        write_table(out / "paired_aggregate.csv", *aggregate_rows(paired, keys, "ratio"))
