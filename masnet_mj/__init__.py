@@ -18,6 +18,8 @@ __all__ = [
     "ScenarioError",
     "Simulation",
     "load_scenario",
+    "run",
+    "sweep",
 ]
 
 
@@ -28,4 +30,9 @@ def __getattr__(name: str) -> object:
         from masnet_mj.simulation import Simulation
 
         return Simulation
+    if name in ("run", "sweep"):
+        # The API imports the experiments (and, when it runs, MuJoCo): only when asked.
+        from masnet_mj import api
+
+        return getattr(api, name)
     raise AttributeError(f"module 'masnet_mj' has no attribute {name!r}")
