@@ -4,9 +4,14 @@ Robots track leaking pollution sources with the discrete CVT of Algorithm 1 and 
 workload with the consensus of Algorithm 2, guided by a field of static sensors.
 """
 
+from typing import TYPE_CHECKING
+
 from masnet_mj.exceptions import MasnetError, OutputError, ScenarioError
 from masnet_mj.result import RunResult
 from masnet_mj.scenario import Scenario, load_scenario
+
+if TYPE_CHECKING:  # imported lazily at run time, see __getattr__
+    from masnet_mj.api import run, sweep
 
 __version__ = "0.1.0"
 
