@@ -165,6 +165,14 @@ def test_sigterm_stops_the_sweep_and_records_every_run(tmp_path: Path):
             "masnet-mj: --backend dask: unknown backend. Available: local, ray\n",
         ),
         (["--jobs", "0"], "masnet-mj: --jobs: must be at least 1, got 0\n"),
+        (
+            ["--grid", "robot.count=1,2"],
+            "masnet-mj: --grid robot.count: unknown section. Available: field, sensors, sources, robots, control, policy, safety\n",
+        ),
+        (
+            ["--grid", "robots.cnt=1,2"],
+            "masnet-mj: --grid robots.cnt: unknown key. Available keys: count, positions, start_box, min_separation\n",
+        ),
     ],
 )
 def test_bad_sweep_options_are_one_line_exit_2(tmp_path: Path, capsys, extra, message):

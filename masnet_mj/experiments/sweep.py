@@ -25,7 +25,8 @@ from masnet_mj.experiments.runner import record, scalars
 from masnet_mj.experiments.spec import SweepSpec, Task, label_scenarios, parse_grid, parse_seeds
 from masnet_mj.experiments.tables import aggregate_rows, paired_rows, runs_rows, write_table
 from masnet_mj.output import json_text, probe_folder, provenance, write_atomic
-from masnet_mj.scenario import load_scenario, resolve_scenario
+from masnet_mj.scenario import SECTIONS, Scenario, load_scenario, resolve_scenario
+from masnet_mj.scenario.values import public_fields
 
 EXIT_OK = 0
 EXIT_SOME_FAILED = 3
@@ -73,6 +74,8 @@ def build_spec(
     if not seed_list:
         raise MasnetError("--seeds: no seed given")
     grid_items = parse_grid(list(grid))
+    for key, _ in grid_items:
+        _check_key(key)
     paths = [resolve_scenario(given) for given in scenarios]
     base_path = resolve_scenario(baseline) if baseline is not None else None
     base_index = None
@@ -91,6 +94,16 @@ def build_spec(
         duration=duration,
         baseline=labels[base_index][0] if base_index is not None else None,
     )
+
+
+def _check_key(key: str) -> None:
+    """A grid key names a scenario key (else every run would fail for the same reason)."""
+    section, _, name = key.rpartition(".")
+    if section and section not in SECTIONS:
+        raise MasnetError(f"--grid {key}: unknown section. Available: {', '.join(SECTIONS)}")
+    names = [f.name for f in public_fields(SECTIONS[section] if section else Scenario)]
+    if name not in names:
+        raise MasnetError(f"--grid {key}: unknown key. Available keys: {', '.join(names)}")
 
 
 def run_sweep(
