@@ -38,13 +38,13 @@ def default_jobs() -> int:
 def run_local(tasks: list[Task], runs_dir: str, jobs: int, done: Done) -> int | None:
     """Run ``tasks`` in ``jobs`` worker processes; return the stop signal, or None.
 
-    Workers are spawned, not forked: a fresh interpreter per worker, whatever threads the
-    caller (a notebook, a progress bar) has running.
+    Workers are never forked from the caller (whatever threads a notebook or a progress bar
+    has running): see :func:`worker_context`.
     """
     stop = StopRequest()
     pool = ProcessPoolExecutor(
         max_workers=jobs,
-        mp_context=multiprocessing.get_context("spawn"),
+        mp_context=worker_context(),
         initializer=ignore_stop_signals,
     )
     try:
@@ -65,6 +65,20 @@ def run_local(tasks: list[Task], runs_dir: str, jobs: int, done: Done) -> int | 
         pool.shutdown(wait=True, cancel_futures=True)
         stop.release()
     return stop.signum
+
+
+def worker_context() -> Any:
+    """Where workers come from: a fork server that has imported the simulation, else spawn.
+
+    The fork server (POSIX) imports MuJoCo and the package once, and each worker is forked
+    from it ready to run: ``--jobs 2`` does not pay two imports. Elsewhere each worker is a
+    fresh interpreter.
+    """
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload(["masnet_mj.experiments.runner", "masnet_mj.simulation"])
+        return context
+    return multiprocessing.get_context("spawn")
 
 
 def _outcome(future: Future[dict[str, Any]], task: Task) -> dict[str, Any]:
