@@ -12,6 +12,10 @@ Prints ONE JSON object on stdout (progress goes to stderr):
   each, divided by 30: ``with_start`` counts starting and stopping the local Ray instance, as
   ``--backend ray`` does; ``warm`` reuses an instance started beforehand (as on a cluster).
 
+- ``parallel_capacity``: how many cores two processes actually get, from a pure-Python busy
+  loop run alone and then twice at once (2.0 on two idle cores): the ceiling of ``speedup``
+  on a shared machine.
+
 ``machine`` records the core count and the load average at the start and end: the machine
 may be shared.
 """
@@ -42,6 +46,24 @@ def _timed(spec: SweepSpec, jobs: int, backend: str = "local") -> float:
     if outcome.exit_status != 0:
         raise SystemExit(f"benchmark sweep failed: exit status {outcome.exit_status}")
     return wall
+
+
+def _busy(_: int = 0) -> float:
+    started = time.perf_counter()
+    total = 0
+    for i in range(10_000_000):
+        total += i
+    return time.perf_counter() - started
+
+
+def parallel_capacity() -> float:
+    """2 x (time alone) / (time of the slower of two at once)."""
+    import multiprocessing
+
+    alone = _busy()
+    with multiprocessing.get_context("spawn").Pool(2) as pool:
+        together = max(pool.map(_busy, [0, 1]))
+    return 2 * alone / together
 
 
 def speedup(duration: float, repeats: int) -> dict[str, Any]:
@@ -93,7 +115,9 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
     load_start = os.getloadavg()
-    figures = {
+    capacity = {"start": parallel_capacity()}
+    figures: dict[str, Any] = {
+        "parallel_capacity": capacity,
         "speedup": speedup(1.0 if args.quick else 5.0, 1 if args.quick else 3),
         "ray_overhead_per_run_s": ray_overhead(),
         "machine": {
@@ -105,6 +129,7 @@ def main() -> None:
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         },
     }
+    capacity["end"] = parallel_capacity()
     print(json.dumps(figures, indent=2))
 
 
