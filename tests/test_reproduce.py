@@ -65,3 +65,14 @@ def test_tasks_cover_every_variant_and_seed():
 def test_zero_seeds_is_one_line_exit_2(tmp_path, capsys):
     assert main(["reproduce", "--seeds", "0", "--out", str(tmp_path)]) == 2
     assert capsys.readouterr().err == "masnet-mj: --seeds: must be at least 1, got 0\n"
+
+
+def test_the_ray_backend_gives_the_local_summaries(tmp_path):
+    pytest.importorskip("ray")
+    tasks = paper_tasks(seeds=1, duration=0.5)[:2]
+    wall = ("wall_time_s", "safety_solve_ms_mean", "scenario_file", "provenance")
+    local = run_study(tasks, tmp_path / "local", jobs=1)
+    remote = run_study(tasks, tmp_path / "ray", jobs=2, backend="ray")
+    assert [{k: v for k, v in s.items() if k not in wall} for s in local] == [
+        {k: v for k, v in s.items() if k not in wall} for s in remote
+    ]

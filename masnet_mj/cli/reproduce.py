@@ -14,7 +14,10 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser("reproduce", help="run the paper's study over seeds and write report.md")
     p.add_argument("--seeds", type=int, default=20, help="seeds 0 .. N-1 (default 20)")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
-    p.add_argument("--backend", choices=["local"], default="local", help="where runs execute")
+    p.add_argument(
+        "--backend", choices=["local", "ray"], default="local", help="where runs execute"
+    )
+    p.add_argument("--ray-address", help="a Ray cluster to join (default: start one here)")
     p.add_argument("--duration", type=float, help="replace every scenario's duration [s]")
     p.add_argument("--out", type=Path, required=True, help="folder for runs/, report.md")
 
@@ -33,7 +36,7 @@ def main(args: argparse.Namespace) -> int:
     probe_folder(args.out, "--out")
     tasks = paper_tasks(args.seeds, args.duration)
     print(f"reproduce: {len(tasks)} runs into {args.out / 'runs'}", flush=True)
-    run_study(tasks, args.out, args.jobs)
+    run_study(tasks, args.out, args.jobs, args.backend, args.ray_address)
     claims = write_report(args.out, args.seeds, args.duration)
     for claim in claims:
         print(f"  {claim.key}: {claim.verdict}")

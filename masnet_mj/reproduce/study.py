@@ -95,8 +95,24 @@ def _run_one(arguments: tuple[Task, Path]) -> dict[str, Any]:
     return run_task(*arguments)
 
 
-def run_study(tasks: Sequence[Task], out: Path, jobs: int = 1) -> list[dict[str, Any]]:
-    """Run ``tasks`` into ``out/runs/``, in ``jobs`` worker processes; summaries in task order."""
+def run_study(
+    tasks: Sequence[Task],
+    out: Path,
+    jobs: int = 1,
+    backend: str = "local",
+    ray_address: str | None = None,
+) -> list[dict[str, Any]]:
+    """Run ``tasks`` into ``out/runs/``; summaries in task order.
+
+    Args:
+        tasks: The runs.
+        out: The study's folder.
+        jobs: Worker processes (local), or CPUs of a local Ray instance.
+        backend: ``"local"`` (processes on this machine) or ``"ray"`` (Ray tasks).
+        ray_address: A Ray cluster to join (``auto``, ``HOST:6379``); None starts one here.
+    """
+    if backend == "ray":
+        return _run_ray(tasks, out, jobs, ray_address)
     if jobs <= 1:
         summaries = []
         for k, task in enumerate(tasks, start=1):
@@ -109,6 +125,32 @@ def run_study(tasks: Sequence[Task], out: Path, jobs: int = 1) -> list[dict[str,
             results.append(summary)
             print(f"  [{k}/{len(tasks)}] {tasks[k - 1].folder_name}", flush=True)
         return results
+
+
+def _run_ray(
+    tasks: Sequence[Task], out: Path, jobs: int, address: str | None
+) -> list[dict[str, Any]]:
+    """The tasks as Ray tasks (the sweep's backend does the same for sweeps)."""
+    from masnet_mj.experiments.backends import ray_module
+
+    ray = ray_module()
+    started = not ray.is_initialized()
+    if started:
+        if address is None:
+            ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False)
+    try:
+        remote = ray.remote(num_cpus=1, max_retries=0)(run_task)
+        refs = [remote.remote(task, out) for task in tasks]
+        summaries = []
+        for k, ref in enumerate(refs, start=1):
+            summaries.append(ray.get(ref))
+            print(f"  [{k}/{len(tasks)}] {tasks[k - 1].folder_name}", flush=True)
+        return summaries
+    finally:
+        if started:
+            ray.shutdown()
 
 
 __all__ = ["VARIANTS", "Task", "paper_tasks", "run_study", "run_task"]
