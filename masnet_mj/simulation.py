@@ -238,6 +238,7 @@ class Simulation:
             arena_size=self.scenario.arena_size,
             policy_cells=decision.cells,
             extra=self.field_model.extra(),
+            working=None if episode.faults is None else episode.faults.working.copy(),
         )
 
     def _sense(

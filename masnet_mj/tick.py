@@ -138,6 +138,8 @@ class TickState:
     policy_cells: list[np.ndarray] | None = None
     #: Further per-tick figures by name (the field model's, the faults'), e.g. ``gas_remaining``.
     extra: dict[str, float] = dataclass_field(default_factory=dict)
+    #: Which robots work (a ``robot_fails`` fault stops one), or None when all do. Shape (n,).
+    working: np.ndarray | None = None
 
     @cached_property
     def cells(self) -> list[np.ndarray] | None:

@@ -86,6 +86,7 @@ def blueprint(
         _series("robots encroaching", "/metrics/encroaching"),
         rrb.GraphView(name="eternal links", origin="/network"),
         rrb.TextDocumentView(name="scenario", origin="/scenario"),
+        rrb.TextLogView(name="events", origin="/events"),
     ]
     if camera:
         tabs.insert(0, rrb.Spatial2DView(name="MuJoCo top-down", origin="/camera"))

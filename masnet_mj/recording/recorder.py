@@ -17,12 +17,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 import rerun as rr
 
+from masnet_mj.naming import robot_name
 from masnet_mj.placement import grid_sensors
 from masnet_mj.recording.arrow import line_strips, segments, strips
 from masnet_mj.recording.columns import SERIES, Row, columns
 from masnet_mj.recording.static import FIELD_PIXELS, log_static
 from masnet_mj.recording.stream import scenario_document
-from masnet_mj.recording.styles import MODE_COLORS, Z_FIELD, heat_colors
+from masnet_mj.recording.styles import MODE_COLORS, MODE_FAILED, Z_FIELD, heat_colors
 
 if TYPE_CHECKING:
     from masnet_mj.tick import DensitySample, RunInfo, TickState
@@ -89,6 +90,7 @@ class Recorder:
         self._trail_len = np.zeros(self.n, dtype=int)
         self._trail_logged: np.ndarray | None = None
         self._cells_positions: np.ndarray | None = None
+        self._working: np.ndarray | None = None
         self._points: list[tuple[int, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
         self._assignment_logged: np.ndarray | None = None
         self._assignment_seen: np.ndarray | None = None
@@ -104,6 +106,9 @@ class Recorder:
     def __call__(self, state: TickState) -> None:
         """Observe one control tick; log it if a logging slot has started (or it is the last)."""
         self._modes = state.targets.modes
+        if state.working is not None:
+            self._modes = np.where(state.working, self._modes, MODE_FAILED)
+            self._log_fleet_changes(state)
         self._extend_trails(state.positions)
         # Logging slot of this tick; the epsilon absorbs rounding of tick * hz / rate.
         slot = math.floor(state.tick * self.hz / self.rate + 1e-9)
@@ -174,6 +179,22 @@ class Recorder:
             "arena/field",
             rr.Image(image.reshape(FIELD_PIXELS, FIELD_PIXELS, 3), draw_order=Z_FIELD),
         )
+
+    def _log_fleet_changes(self, state: TickState) -> None:
+        """A line in ``events`` when robots fail or join (a fault event), at its time."""
+        assert state.working is not None
+        before = self._working if self._working is not None else np.ones_like(state.working)
+        failed = np.flatnonzero(before & ~state.working)
+        joined = np.flatnonzero(~before & state.working)
+        self._working = state.working.copy()
+        if not (len(failed) or len(joined)):
+            return
+        self.rec.set_time("tick", sequence=state.tick)
+        self.rec.set_time("sim_time", duration=state.time)
+        for robots, what in ((failed, "failed"), (joined, "joined")):
+            if len(robots):
+                names = ", ".join(robot_name(int(i)) for i in robots)
+                self.rec.log("events", rr.TextLog(f"t = {state.time:g} s: {names} {what}"))
 
     def log_robots(self, positions: np.ndarray) -> None:
         """Robots coloured by mode (the colours only when a mode changed), and their trails."""

@@ -9,7 +9,9 @@ import numpy as np
 
 #: Robot colour by mode: CVT (light blue), encroach (orange). Indexed by ``Targets.modes``.
 #: Light enough that the labels, drawn in the robot's colour, read on the dark theme.
-MODE_COLORS = np.array([[120, 180, 255], [255, 160, 40]], dtype=np.uint8)
+MODE_COLORS = np.array([[120, 180, 255], [255, 160, 40], [110, 110, 110]], dtype=np.uint8)
+#: The display mode of a failed robot (after the policy's MODE_CVT 0 and MODE_ENCROACH 1).
+MODE_FAILED = 2
 #: Heat-map colour where phi < s0 (a sensor there reads 0).
 BELOW_THRESHOLD_COLOR = np.array([96, 96, 96], dtype=np.uint8)
 BOUNDARY_COLOR = (230, 230, 230)
