@@ -59,6 +59,7 @@ def test_default_layout_shows_arena_log_metrics_and_workload_summary(tmp_path: P
         "robots encroaching": "/metrics/encroaching",
         "eternal links": "/network",
         "scenario": "/scenario",
+        "events": "/events",
     }
 
 
