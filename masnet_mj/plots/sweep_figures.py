@@ -87,6 +87,9 @@ def distribution_figures(sweep: SweepData) -> dict[str, Figure]:
         if isinstance(row.get("ratio"), float):
             ratios[str(row["metric"])][group_label(row, keys)].append(row["ratio"])
     for metric, groups in ratios.items():
+        values = {v for group in groups.values() for v in group}
+        if len(values) < 2 and metric not in MERITS:
+            continue  # a count the baseline shares (n_robots): its ratio is 1, no figure
         title = f"{metric}: run / baseline, paired by seed"
         figures[f"ratio_{metric}"] = box_figure(dict(groups), "ratio [–]", title, unity=True)
     return figures
