@@ -185,6 +185,13 @@ def _print_summary(summary: dict[str, Any], out_dir: Path, written: bool = True)
         f"{summary['min_pair_distance']:.4f} m (safety: {summary['safety']}, "
         f"{summary['safety_failures']} failed solves)"
     )
+    if "gas_initial" in summary:  # the neutralization model's job
+        clean = summary.get("time_to_clean")
+        print(
+            f"  gas {summary['gas_initial']:.4g} -> {summary['gas_final']:.4g}, "
+            + (f"clean after {clean:.2f} s" if clean is not None else "not clean by the end")
+            + f", neutralizer used {summary.get('neutralizer_used_total', 0.0):.4g}"
+        )
     for warning in summary["mujoco_warnings"]:
         print(f"  MuJoCo warning: {warning}")
     if written:
