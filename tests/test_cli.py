@@ -163,3 +163,18 @@ def test_console_script_exits_2_without_traceback(tmp_path):
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert proc.stderr.strip().endswith("none.toml: file not found")
+
+
+def test_a_reader_that_stops_early_is_no_error(tmp_path, scenario_dir):
+    # masnet-mj run ... | head -1: the pipe closes after the first line
+    done = subprocess.run(
+        f"{sys.executable} -m masnet_mj run {scenario_dir / 'paper-static-cvt.toml'} "
+        f"--duration 0.5 --out {tmp_path / 'o'} | head -c 10; exit ${{PIPESTATUS[0]}}",
+        shell=True,
+        executable="/bin/bash",
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0 and "Traceback" not in done.stderr
+    assert (tmp_path / "o" / "summary.json").exists()

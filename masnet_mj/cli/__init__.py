@@ -9,6 +9,7 @@ still written, marked as interrupted; so is a ``--rrd`` recording, which stays l
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -66,7 +67,13 @@ def console_main() -> None:
     A stop signal that arrives once the command is done (a second Ctrl-C after the files are
     written) would otherwise kill the interpreter while it shuts down, and replace the status.
     """
-    status = main()
+    try:
+        status = main()
+    except BrokenPipeError:
+        # stdout closed by a reader that stopped early (masnet-mj run ... | head): what the
+        # command writes to files is written; what it prints has nowhere to go.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        status = 0
     for signum in stopping.STOP_SIGNALS:
         signal.signal(signum, signal.SIG_IGN)
     sys.exit(status)
