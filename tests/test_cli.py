@@ -166,15 +166,25 @@ def test_console_script_exits_2_without_traceback(tmp_path):
 
 
 def test_a_reader_that_stops_early_is_no_error(tmp_path, scenario_dir):
-    # masnet-mj run ... | head -1: the pipe closes after the first line
-    done = subprocess.run(
-        f"{sys.executable} -m masnet_mj run {scenario_dir / 'paper-static-cvt.toml'} "
-        f"--duration 0.5 --out {tmp_path / 'o'} | head -c 10; exit ${{PIPESTATUS[0]}}",
-        shell=True,
-        executable="/bin/bash",
-        capture_output=True,
+    # masnet-mj run ... | head: the reader has gone before the summary is printed
+    process = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "masnet_mj",
+            "run",
+            str(scenario_dir / "paper-static-cvt.toml"),
+            "--duration",
+            "0.5",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
         text=True,
-        timeout=120,
     )
-    assert done.returncode == 0 and "Traceback" not in done.stderr
+    assert process.stdout is not None and process.stderr is not None
+    process.stdout.close()
+    err = process.stderr.read()
+    assert process.wait(timeout=120) == 0 and "Traceback" not in err, err
     assert (tmp_path / "o" / "summary.json").exists()
