@@ -95,3 +95,20 @@ def test_video_of_the_wrong_kind_is_one_line(tmp_path: Path) -> None:
     assert (
         done.stderr.strip() == f"masnet-mj: {tmp_path / 'v.avi'}: a video must end in .mp4 or .gif"
     )
+
+
+def test_a_recording_keeps_its_arena_size_for_the_video(tmp_path):
+    from masnet_mj import recording
+    from masnet_mj.recording.readback import read_layers
+    from masnet_mj.scenario import load_scenario
+    from masnet_mj.simulation import Simulation
+
+    scenario = load_scenario(
+        ROOT / "scenarios" / "paper-static-cvt.toml", ["arena.size=2"], duration=0.2
+    )
+    sim = Simulation(scenario)
+    rrd = tmp_path / "run.rrd"
+    recorder = recording.Recorder(sim.info, recording.open_stream(rrd=rrd), hz=10)
+    sim.run(observers=[recorder])
+    assert recorder.close() is None
+    assert read_layers(rrd).arena_size == 2.0

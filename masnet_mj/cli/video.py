@@ -184,7 +184,7 @@ def write_video_of_recording(rrd: Path, out: Path, fps: float | None) -> int:
     # The frame at the start of each 1/fps slot; the epsilon absorbs rounding as in the run.
     slots = np.floor(times * (fps / 1e9) + 1e-9).astype(np.int64)
     keep = np.flatnonzero(np.r_[True, np.diff(slots) > 0])
-    view = arena_view()
+    view = arena_view(layers.arena_size or 1.0)  # 1 m, the paper's arena, if not recorded
     # The robots' radius as recorded; 4 cm (a robot's) in a recording without it.
     hull_radius = layers.hull_radius or 0.04
     writer = open_writer(out, fps)

@@ -31,6 +31,8 @@ class Layers:
     colors: list[tuple[int, np.ndarray]] = field(default_factory=list)
     #: The robots' radius [m] (their static radii), None if not recorded.
     hull_radius: float | None = None
+    #: The arena's side [m] (the static boundary square), None if not recorded.
+    arena_size: float | None = None
 
     def sort(self) -> None:
         for rows in (self.frames, self.cells, self.robots, self.colors):
@@ -66,6 +68,9 @@ def read_layers(path: Path) -> Layers:
         if chunk.is_static and chunk.entity_path == "/arena/robots":
             radii = chunk.to_record_batch().column("Points2D:radii")
             layers.hull_radius = float(radii[0].as_py()[0])
+        if chunk.is_static and chunk.entity_path == "/arena/boundary":
+            strips = chunk.to_record_batch().column("LineStrips2D:strips")
+            layers.arena_size = float(np.max(np.asarray(strips[0].as_py()[0], dtype=float)))
         if chunk.is_static or chunk.entity_path not in _LAYERS:
             continue
         name, component = _LAYERS[chunk.entity_path]
