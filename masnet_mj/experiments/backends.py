@@ -10,10 +10,11 @@ returns the signal. Tasks without a record (cancelled) are the caller's to repor
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import signal
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any
 
@@ -123,6 +124,18 @@ def run_ray(
     the end); with one (``auto``, ``HOST:6379``, ``ray://HOST:10001``) the sweep joins that
     cluster and uses all its CPUs. On a cluster ``runs_dir`` must be a path every node sees.
     """
+    with ray_session(jobs, address) as ray:
+        return _run_ray_tasks(ray, tasks, runs_dir, done)
+
+
+@contextlib.contextmanager
+def ray_session(jobs: int, address: str | None) -> Iterator[Any]:
+    """Ray, initialised for the block: a local instance of ``jobs`` CPUs, or the cluster at
+    ``address``. An instance already running is used as it is, and left running.
+
+    Raises:
+        MasnetError: Ray is not installed.
+    """
     ray = ray_module()
     started = not ray.is_initialized()
     if started:
@@ -130,6 +143,14 @@ def run_ray(
             ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
         else:
             ray.init(address=address, log_to_driver=False)
+    try:
+        yield ray
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _run_ray_tasks(ray: Any, tasks: list[Task], runs_dir: str, done: Done) -> int | None:
     remote = ray.remote(num_cpus=1, max_retries=0)(execute)
     stop = StopRequest()
     try:
@@ -151,6 +172,4 @@ def run_ray(
                 cancelled = True
     finally:
         stop.release()
-        if started:
-            ray.shutdown()
     return stop.signum

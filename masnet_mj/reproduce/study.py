@@ -130,17 +130,10 @@ def run_study(
 def _run_ray(
     tasks: Sequence[Task], out: Path, jobs: int, address: str | None
 ) -> list[dict[str, Any]]:
-    """The tasks as Ray tasks (the sweep's backend does the same for sweeps)."""
-    from masnet_mj.experiments.backends import ray_module
+    """The tasks as Ray tasks, in the sweep's Ray session."""
+    from masnet_mj.experiments.backends import ray_session
 
-    ray = ray_module()
-    started = not ray.is_initialized()
-    if started:
-        if address is None:
-            ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
-        else:
-            ray.init(address=address, log_to_driver=False)
-    try:
+    with ray_session(jobs, address) as ray:
         remote = ray.remote(num_cpus=1, max_retries=0)(run_task)
         refs = [remote.remote(task, out) for task in tasks]
         summaries = []
@@ -148,9 +141,6 @@ def _run_ray(
             summaries.append(ray.get(ref))
             print(f"  [{k}/{len(tasks)}] {tasks[k - 1].folder_name}", flush=True)
         return summaries
-    finally:
-        if started:
-            ray.shutdown()
 
 
 __all__ = ["VARIANTS", "Task", "paper_tasks", "run_study", "run_task"]
