@@ -3,8 +3,9 @@
     python benchmarks/consensus_settling.py              # seeds 0-9, 40 s, a few minutes
     python benchmarks/consensus_settling.py --seeds 3 --duration 10   # a quick look
 
-Runs ``scenarios/paper-static-consensus.toml`` for each setting of ``policy.settle_tolerance``,
-``policy.decision_period`` and ``policy.target_smoothing`` (the first is the paper's rule) and
+Runs ``scenarios/paper-static-consensus.toml`` for each setting of the settling keys
+(``policy.settle_tolerance``, ``decision_period``, ``target_smoothing``, ``encroach``,
+``hold_distance``; the first setting is the paper's rule, the last plain CVT) and
 each seed, one run at a time, and prints ONE JSON object on stdout (progress on stderr): per
 setting, the median over seeds of
 
@@ -19,37 +20,31 @@ and each setting's ratios to the paper's rule (tail speed and H2 tail mean), the
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
-import os
-import platform
-import statistics
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))  # the checkout's package first, whatever is installed
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the checkout's package first
 
-from masnet_mj.scenario import load_scenario  # noqa: E402
-from masnet_mj.simulation import Simulation  # noqa: E402
-from masnet_mj.tick import TickState  # noqa: E402
+from benchmarks import seed_study
+from masnet_mj.scenario import load_scenario
+from masnet_mj.simulation import Simulation
+from masnet_mj.tick import TickState
 
-SCENARIO = ROOT / "scenarios" / "paper-static-consensus.toml"
-
-#: (label, settle_tolerance, decision_period [s], target_smoothing [s]); the first is the
-#: paper's rule.
-SETTINGS = (
-    ("paper", 0.0, 0.0, 0.0),
-    ("tol 0.1", 0.1, 0.0, 0.0),
-    ("period 0.5 s", 0.0, 0.5, 0.0),
-    ("period 2 s", 0.0, 2.0, 0.0),
-    ("smoothing 2 s", 0.0, 0.0, 2.0),
-    ("tol 0.3, smoothing 1 s", 0.3, 0.0, 1.0),
+#: (label, the ``[policy]`` keys set); the first is the paper's rule.
+SETTINGS: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("paper", {}),
+    ("tol 0.1", {"settle_tolerance": 0.1}),
+    ("period 0.5 s", {"decision_period": 0.5}),
+    ("smoothing 2 s", {"target_smoothing": 2.0}),
+    ("expected", {"encroach": "expected"}),
+    ("expected, hold 2 mm", {"encroach": "expected", "hold_distance": 0.002}),
+    ("expected, hold 5 mm", {"encroach": "expected", "hold_distance": 0.005}),
+    ("cvt, for reference", {"algorithm": "cvt"}),
 )
 
 
@@ -70,17 +65,10 @@ class StillnessObserver:
         self._modes = modes.copy()
 
 
-def measure(
-    seed: int, duration: float, setting: tuple[str, float, float, float]
-) -> dict[str, float]:
+def measure(seed: int, duration: float, keys: dict[str, Any]) -> dict[str, float]:
     """One run's figures (see the module docstring)."""
-    _, tolerance, period, smoothing = setting
-    overrides = [
-        f"policy.settle_tolerance={tolerance}",
-        f"policy.decision_period={period}",
-        f"policy.target_smoothing={smoothing}",
-    ]
-    scenario = load_scenario(SCENARIO, overrides, seed=seed, duration=duration)
+    overrides = [f"policy.{key}={json.dumps(value)}" for key, value in keys.items()]
+    scenario = load_scenario(seed_study.SCENARIO, overrides, seed=seed, duration=duration)
     observer = StillnessObserver()
     result = Simulation(scenario).run([observer])
     summary = result.summary()
@@ -98,45 +86,18 @@ def measure(
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1")
-    parser.add_argument("--duration", type=float, default=40.0, help="[s] per run")
-    args = parser.parse_args()
-    load_start = os.getloadavg()
-    started = time.perf_counter()
-    settings: dict[str, Any] = {}
-    for setting in SETTINGS:
-        label, tolerance, period, smoothing = setting
-        runs = []
-        for seed in range(args.seeds):
-            print(f"{label}: seed {seed}", file=sys.stderr)
-            runs.append(measure(seed, args.duration, setting))
-        medians = {key: statistics.median(r[key] for r in runs) for key in runs[0]}
-        settings[label] = {
-            "settle_tolerance": tolerance,
-            "decision_period": period,
-            "target_smoothing": smoothing,
-            **medians,
-        }
+    args = seed_study.arguments(__doc__.splitlines()[0])
+    load, started = seed_study.start()
+    keys = dict(SETTINGS)
+    settings = seed_study.study(
+        keys, lambda label, seed: measure(seed, args.duration, keys[label]), args.seeds
+    )
     paper = settings[SETTINGS[0][0]]
-    for figures in settings.values():
+    for label, figures in settings.items():
+        figures["policy"] = keys[label]
         figures["tail_speed_over_paper"] = figures["tail_speed"] / paper["tail_speed"]
         figures["h2_tail_over_paper"] = figures["h2_tail_mean"] / paper["h2_tail_mean"]
-    report = {
-        "scenario": SCENARIO.name,
-        "seeds": list(range(args.seeds)),
-        "duration_s": args.duration,
-        "statistic": "median over seeds",
-        "settings": settings,
-        "machine": {
-            "platform": platform.platform(),
-            "cpus": os.cpu_count(),
-            "load_average_start": load_start,
-            "load_average_end": os.getloadavg(),
-            "wall_s": time.perf_counter() - started,
-        },
-    }
-    print(json.dumps(report, indent=2))
+    seed_study.report(args, "settings", settings, load, started)
 
 
 if __name__ == "__main__":

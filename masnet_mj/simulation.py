@@ -214,6 +214,8 @@ class Simulation:
         links_up = faults.links_up(self.n) if faults is not None and faults.link_failure else None
         observation = Observation(positions, velocities, part, sources, readings, links_up)
         decision = self.policy.decide(observation, episode.policy_rng)
+        if decision.served is not None:
+            part, h1, h2 = self._served(decision.served, positions, readings, episode)
         targets = decision.targets
         reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
         return TickState(
@@ -266,6 +268,17 @@ class Simulation:
         part = partition_working(tracker, positions, faults.working, readings)
         h1 = tracker.information_uncertainty(positions[faults.working])
         return readings, part, h1, metrics.workload_imbalance(part.masses[faults.working])
+
+    def _served(
+        self, served: Partition, positions: np.ndarray, readings: np.ndarray, episode: _Episode
+    ) -> tuple[Partition, float, float]:
+        """The partition a policy serves, with its H1 and H2 (over the working robots)."""
+        faults = episode.faults
+        masses = served.masses if faults is None else served.masses[faults.working]
+        h1 = metrics.information_uncertainty(
+            self.sensors, readings, positions, served.assignment, self.cell_area
+        )
+        return served, h1, metrics.workload_imbalance(masses)
 
     def _tracker(self) -> PartitionTracker:
         origin = (self.scenario.arena_size / 2,) * 2

@@ -4,6 +4,8 @@ import pytest
 from masnet_mj import Simulation, load_scenario
 from masnet_mj.field import sensor_readings
 from masnet_mj.layout import sensor_positions
+from masnet_mj.metrics import information_uncertainty, workload_imbalance
+from masnet_mj.partition import partition
 from masnet_mj.partition.equitable import equalize_weights
 from masnet_mj.partition.power import power_partition
 from masnet_mj.placement import grid_sensors
@@ -84,11 +86,26 @@ def paper_run():
 
 
 def test_paper_field_run_ends_with_workloads_within_one_percent(paper_run):
-    # Measured on the power cells the policy balances; the loop's H2 (ordinary Voronoi cells)
-    # is not equalised and is reported by benchmarks/equitable.py.
-    simulation, _ = paper_run
+    simulation, result = paper_run
     masses = simulation.policy.power_cells.masses
     assert np.max(np.abs(masses - masses.mean())) <= 1e-2 * masses.mean()
+    # The loop measures the workloads on the power cells the robots serve.
+    np.testing.assert_array_equal(result.workloads[-1], masses)
+
+
+def test_loop_measures_h1_and_h2_on_the_served_power_cells(paper_run):
+    simulation, result = paper_run
+    cells = simulation.policy.power_cells
+    positions = result.positions_final
+    readings = simulation.field_model.read(result.sources_final, np.random.default_rng(0))
+    h1 = information_uncertainty(
+        simulation.sensors, readings, positions, cells.assignment, simulation.cell_area
+    )
+    assert result.h1[-1] == pytest.approx(h1, rel=1e-9)
+    assert result.h2[-1] == pytest.approx(workload_imbalance(cells.masses), rel=1e-9)
+    # ... which are not the nearest-robot cells of the same positions: those are unbalanced.
+    nearest = partition(simulation.sensors, readings, positions, simulation.cell_area)
+    assert workload_imbalance(nearest.masses) > 100 * result.h2[-1]
 
 
 def test_two_runs_of_one_simulation_agree(paper_run):

@@ -207,6 +207,24 @@ BAD = [
         "0.03 s is not a whole number of control periods (1/50 s)",
     ),
     (
+        {"policy.encroach": "expected", "policy.decision_period": 0.5},
+        "policy.decision_period",
+        "Scenario",
+        "must be 0 with policy.encroach = 'expected' (it makes no choice to keep)",
+    ),
+    (
+        {"policy.encroach": "mean"},
+        "policy.encroach",
+        "PolicyConfig",
+        "unknown value 'mean'. Available: random, expected",
+    ),
+    (
+        {"policy.hold_distance": -0.1},
+        "policy.hold_distance",
+        "PolicyConfig",
+        "must be non-negative, got -0.1",
+    ),
+    (
         {"policy.settle_tolerance": 1.5},
         "policy.settle_tolerance",
         "PolicyConfig",

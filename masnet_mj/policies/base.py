@@ -57,11 +57,16 @@ class Decision(NamedTuple):
             neighbours). Shape (p, 2) int.
         cells: The robots' exact Voronoi cells clipped to the arena, if the policy computed
             them (else observers compute them on demand). Each shape (k, 2) [m].
+        served: The sensors each robot serves, when the policy assigns them itself rather
+            than to the nearest robot (``power-equitable``: its power cells), computed from
+            the observation's readings. The loop then measures the workloads, H1 and H2 on
+            it, since they are the work each robot has. None: the observation's partition.
     """
 
     targets: Targets
     temporary_links: np.ndarray = NO_LINKS
     cells: list[np.ndarray] | None = None
+    served: Partition | None = None
 
 
 class Policy(abc.ABC):

@@ -4,13 +4,17 @@ The neighbours of robot i are the eternal links (a Barabási–Albert graph grow
 complete graph) and this tick's temporary links (robots whose exact Voronoi cells share a
 boundary inside the arena).
 
-Two opt-in keys let the consensus settle, as the paper says it does once the workloads are
-averaged ("terminated or suppressed"); both default to the paper's rule. ``policy.settle_tolerance``
+Opt-in keys let the consensus settle, as the paper says it does once the workloads are
+averaged ("terminated or suppressed"); all default to the paper's rule. ``policy.settle_tolerance``
 sets rho_0 = 0 when the relative gap |M_m - M_i| / M_i is below it; ``policy.decision_period``
 makes the choice of mode and leader once per period, robots tracking their chosen target (own
 centroid or the leader's position, both as they move) in between; ``policy.target_smoothing``
 tracks a gain-weighted moving average of the targets (:mod:`~masnet_mj.policies.smoothing`),
-which keeps the rule's mean force and averages out its tick-to-tick switching. One rho is
+which keeps the rule's mean force and averages out its tick-to-tick switching;
+``policy.encroach = "expected"`` drives every tick with that mean force itself
+(:func:`expected_targets`); ``policy.hold_distance`` holds a robot still while its target is
+that close (:mod:`~masnet_mj.policies.hold`). The last two together end with every robot still
+(``docs/consensus.md``). One rho is
 drawn per robot per tick whatever the settings, so the random stream does not depend on them.
 See ``docs/consensus.md`` for what each setting measures.
 """
@@ -23,6 +27,7 @@ import numpy as np
 
 from masnet_mj import graph
 from masnet_mj.policies.base import Decision, Observation, Policy
+from masnet_mj.policies.hold import TargetHold
 from masnet_mj.policies.smoothing import TargetSmoother
 from masnet_mj.policies.targets import MODE_CVT, MODE_ENCROACH, Targets
 from masnet_mj.voronoi import voronoi_neighbours
@@ -49,6 +54,8 @@ class ConsensusPolicy(Policy):
         # Control ticks per decision (the scenario checks the period is a whole number of them).
         self.ticks_per_decision = max(1, round(p.decision_period * scenario.control.rate))
         self.smoother = TargetSmoother(p.target_smoothing, 1.0 / scenario.control.rate)
+        self.rule = p.encroach
+        self.hold = TargetHold(p.hold_distance)
         self._run_rng: np.random.Generator | None = None
         self._tick = 0
         self._last: Targets | None = None
@@ -71,12 +78,13 @@ class ConsensusPolicy(Policy):
                 rng,
                 self.encroach_gain,
                 self.settle_tolerance,
+                self.rule,
             )
             self._last = targets
         else:
             rng.uniform(size=self.n)  # the tick's draws, unused: the stream stays the same
             targets = _keep_choice(self._last, positions, centroids)
-        targets = self.smoother.smooth(targets)
+        targets = self.hold.hold(self.smoother.smooth(targets), positions)
         return Decision(targets, temporary_links=temporary_links)
 
     def _count_tick(self, rng: np.random.Generator) -> None:
@@ -85,6 +93,7 @@ class ConsensusPolicy(Policy):
         if rng is not self._run_rng:
             self._run_rng, self._tick, self._last = rng, 0, None
             self.smoother.reset()
+            self.hold.reset()
         else:
             self._tick += 1
 
@@ -128,6 +137,7 @@ def consensus_targets(
     rng: np.random.Generator,
     encroach_gain: float,
     settle_tolerance: float = 0.0,
+    rule: str = "random",
 ) -> Targets:
     """Algorithm 2: with probability rho_0, drive gently toward the busiest neighbour.
 
@@ -140,6 +150,8 @@ def consensus_targets(
             stream does not depend on the branch taken.
         encroach_gain: Factor < 1 on kp toward p_m ("the encroach movement cannot be too fast").
         settle_tolerance: See :func:`encroach_threshold`.
+        rule: ``"random"``, the paper's rule: encroach when rho^i <= rho_0. ``"expected"``: the
+            force that rule gives on average, every tick (:func:`expected_targets`).
     """
     n = len(robots)
     # Busiest neighbour: argmax over N_i; argmax takes the lowest index on ties.
@@ -147,6 +159,8 @@ def consensus_targets(
     leaders = np.argmax(neighbour_mass, axis=1)
     rho0 = encroach_threshold(masses, masses[leaders], settle_tolerance)
     rho = rng.uniform(size=n)
+    if rule == "expected":
+        return expected_targets(robots, centroids, leaders, rho0, encroach_gain)
     encroach = (rho <= rho0) & (leaders != np.arange(n))
     positions = np.where(encroach[:, None], robots[leaders], centroids)
     return Targets(
@@ -154,4 +168,45 @@ def consensus_targets(
         gains=np.where(encroach, encroach_gain, 1.0),
         modes=np.where(encroach, MODE_ENCROACH, MODE_CVT),
         leaders=np.where(encroach, leaders, np.arange(n)),
+    )
+
+
+def expected_targets(
+    robots: np.ndarray,
+    centroids: np.ndarray,
+    leaders: np.ndarray,
+    rho0: np.ndarray,
+    encroach_gain: float,
+) -> Targets:
+    """The paper's random choice replaced by its mean force, so that the targets stop switching.
+
+    Under the paper's rule the PD force toward the target (eq. 8) is kp (p* - p) with
+    probability 1 - rho_0 and kp g (p_m - p) with probability rho_0. Its mean,
+    kp [(1 - rho_0)(p* - p) + rho_0 g (p_m - p)], is the force toward the target
+    [(1 - rho_0) p* + rho_0 g p_m] / (1 - rho_0 + rho_0 g) at gain 1 - rho_0 + rho_0 g, which
+    is what this returns. The gain is at least min(1, g) > 0, so the division is safe. A robot
+    is in MODE_ENCROACH when its leader pulls it at all (rho_0 > 0).
+
+    Args:
+        robots: p_i. Shape (n, 2) [m].
+        centroids: p_i*. Shape (n, 2) [m].
+        leaders: m, the busiest neighbour (i itself when i is the busiest). Shape (n,) int.
+        rho0: Encroach thresholds, in [0, 1]. Shape (n,).
+        encroach_gain: g, the factor on kp toward p_m.
+    """
+    own = np.arange(len(robots))
+    # A robot that is its own leader has nobody to move toward (the random rule's
+    # ``leaders != i`` guard): all its weight goes to its centroid.
+    rho0 = np.where(leaders != own, rho0, 0.0)
+    cvt_weight, encroach_weight = 1.0 - rho0, rho0 * encroach_gain
+    gains = cvt_weight + encroach_weight
+    positions = (
+        cvt_weight[:, None] * centroids + encroach_weight[:, None] * robots[leaders]
+    ) / gains[:, None]
+    pulled = rho0 > 0.0
+    return Targets(
+        positions=positions,
+        gains=gains,
+        modes=np.where(pulled, MODE_ENCROACH, MODE_CVT),
+        leaders=np.where(pulled, leaders, own),
     )

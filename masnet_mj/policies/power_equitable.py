@@ -85,7 +85,8 @@ class PowerEquitablePolicy(Policy):
             balance.step,
             balance.partition,
         )
-        return Decision(cvt_targets(balance.partition.centroids))
+        # The robots serve their power cells: the loop measures H1 and H2 on them.
+        return Decision(cvt_targets(balance.partition.centroids), served=balance.partition)
 
     def _readings_for(self, sources: np.ndarray) -> np.ndarray:
         """The noiseless readings for the sources, recomputed only when they moved."""

@@ -190,7 +190,20 @@ def check_scenario(s: Scenario) -> None:
     if s.safety.mode == "mink" and s.control.kd <= 0:
         # The PD law follows mink's reference velocity through kd; with kd = 0 nothing brakes.
         _fail(s, "control.kd", "must be positive with safety.mode = 'mink'", ("safety.mode",))
+    check_decision_period(s)
+
+
+def check_decision_period(s: Scenario) -> None:
+    """The decision period is a whole number of control periods, and has a choice to keep."""
     period = s.policy.decision_period
+    if period > 0 and s.policy.encroach == "expected":
+        # The expected rule draws no mode or leader, so there is no choice to keep.
+        _fail(
+            s,
+            "policy.decision_period",
+            "must be 0 with policy.encroach = 'expected' (it makes no choice to keep)",
+            ("policy.encroach",),
+        )
     if period > 0 and not _whole_multiple(period * s.control.rate):
         _fail(
             s,

@@ -32,6 +32,7 @@ from masnet_mj.scenario.values import check_fields, meta
 SensorLayout = Literal["grid", "random"]
 SourceMotion = Literal["static", "drift", "evasive"]
 Graph = Literal["ba", "complete"]
+EncroachRule = Literal["random", "expected"]
 SafetyMode = Literal["none", "mink"]
 GasModel = Literal["analytic", "neutralization"]
 GasInitial = Literal["plumes", "empty"]
@@ -179,6 +180,10 @@ class PolicyConfig:
     )
     target_smoothing: float = field(
         default=0.0, metadata=meta(nonneg=True, doc="[s] time constant on targets; 0: none")
+    )
+    encroach: EncroachRule = "random"
+    hold_distance: float = field(
+        default=0.0, metadata=meta(nonneg=True, doc="[m] target distance below which a robot holds")
     )
 
     def __post_init__(self) -> None:
