@@ -238,6 +238,12 @@ BAD = [
         "unknown value 'fancy'. Available: analytic, neutralization",
     ),
     (
+        {"gas.model": "neutralization", "policy.algorithm": "cvt-exact"},
+        "policy.algorithm",
+        "Scenario",
+        "'cvt-exact' integrates the analytic plumes, so it needs gas.model = 'analytic'",
+    ),
+    (
         {"gas.model": "neutralization", "sensors.layout": "random"},
         "sensors.layout",
         "Scenario",

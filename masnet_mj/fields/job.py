@@ -32,12 +32,15 @@ class JobMeter:
         elif self.clean_since is None:
             self.clean_since = state.time
         if not state.final:
-            self.idle += self.period * (state.partition.masses <= 0.0)
+            idle = state.partition.masses <= 0.0
+            if state.working is not None:
+                idle &= state.working  # a failed (or not yet joined) robot is down, not idle
+            self.idle += self.period * idle
 
     def summary(self) -> dict[str, Any]:
         """``time_to_clean`` [s]: the first tick from which every sensor stays below the
         threshold to the end (None if the run ends dirty); ``idle_time`` [s] per robot: time
-        with no gas above the threshold in its cell."""
+        working with no gas above the threshold in its cell."""
         return {
             "time_to_clean": self.clean_since,
             "idle_time": self.idle.tolist(),

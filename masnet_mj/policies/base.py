@@ -78,10 +78,14 @@ class Policy(abc.ABC):
     Attributes:
         uses_graph: Whether the policy uses the eternal communication graph
             (``policy.graph``, ``policy.ba_edges``); the scenario checks those keys only then.
+        needs_plumes: Whether the policy integrates the analytic plumes of the sources itself
+            (it assumes the density known), so that it cannot follow an evolving gas
+            (``gas.model = "neutralization"``); the scenario rejects that pairing.
         eternal_links: The eternal links between robots, if any. Shape (e, 2) int.
     """
 
     uses_graph: ClassVar[bool] = False
+    needs_plumes: ClassVar[bool] = False
 
     def __init__(self, scenario: Scenario) -> None:
         self.eternal_links: np.ndarray = NO_LINKS

@@ -21,6 +21,8 @@ if TYPE_CHECKING:
 class ExactCvtPolicy(Policy):
     """``policy.algorithm = "cvt-exact"``: Lloyd's step on exact, integrated cells."""
 
+    needs_plumes = True
+
     def __init__(self, scenario: Scenario) -> None:
         super().__init__(scenario)
         self.amplitudes = np.array(scenario.source_amplitudes())

@@ -218,6 +218,14 @@ def check_gas(s: Scenario) -> None:
     g = s.gas
     if g.model == "analytic":
         return
+    if policy_class(s.policy.algorithm).needs_plumes:
+        _fail(
+            s,
+            "policy.algorithm",
+            f"{s.policy.algorithm!r} integrates the analytic plumes, so it needs "
+            f"gas.model = 'analytic'",
+            ("gas.model",),
+        )
     if s.sensors.layout != "grid":
         _fail(s, "sensors.layout", f"must be 'grid' with gas.model = {g.model!r}", ("gas.model",))
     dt = 1.0 / s.control.rate
