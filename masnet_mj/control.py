@@ -50,7 +50,12 @@ def saturate(force: np.ndarray, limit: float) -> np.ndarray:
     Returns:
         Shape (n, 2) [N].
     """
-    peak = np.abs(force).max(axis=1, keepdims=True)
+    magnitude = np.abs(force)
+    if magnitude.max(initial=0.0) <= limit:
+        # No robot saturates (most ticks): every scale below is exactly 1.0 and the clip keeps
+        # every component, so the force is returned as it is. (NaN fails the test.)
+        return force
+    peak = magnitude.max(axis=1, keepdims=True)
     scale = np.minimum(1.0, limit / np.maximum(peak, 1e-300))
     # The clip only removes the last-bit rounding of the scaling: the result never exceeds limit.
     # (minimum/maximum rather than np.clip: the same result at a third of the call overhead,

@@ -15,6 +15,34 @@ from masnet_mj.tick import TickState
 
 def divergence(state: TickState, arena_size: float, hull_radius: float) -> str | None:
     """Why the run cannot go on from ``state``, in one line; None while it is sound."""
+    if _surely_sound(state, arena_size, hull_radius):
+        return None
+    return _cause(state, arena_size, hull_radius)
+
+
+def _surely_sound(state: TickState, arena_size: float, hull_radius: float) -> bool:
+    """A quick test, called every tick, that can only err on the side of "maybe not sound".
+
+    min and max are NaN when any entry is, and a comparison with NaN is False, so two
+    reductions check the positions' finiteness and the walls at once; a finite sum means finite
+    terms (a sum that overflows only sends the state to the full check of :func:`_cause`).
+    """
+    p = state.positions
+    if p.size and not (p.min() >= -hull_radius and p.max() <= arena_size + hull_radius):
+        return False
+    total = (
+        state.velocities.sum()
+        + state.sources.sum()
+        + state.partition.masses.sum()
+        + state.h1
+        + state.h2
+        + state.mean_centroid_distance
+    )
+    return bool(np.isfinite(total))
+
+
+def _cause(state: TickState, arena_size: float, hull_radius: float) -> str | None:
+    """The full check of :func:`divergence`, in the order its messages take precedence."""
     t = f"at t = {state.time:g} s"
     if not (np.all(np.isfinite(state.positions)) and np.all(np.isfinite(state.velocities))):
         return (

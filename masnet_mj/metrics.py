@@ -5,6 +5,9 @@ sensor count. Plain numpy.
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -68,5 +71,16 @@ def min_pair_distance(robots: np.ndarray) -> float:
     dx = robots[:, 0:1] - robots[:, 0]
     dy = robots[:, 1:2] - robots[:, 1]
     d2 = dx * dx + dy * dy
-    d2.flat[:: n + 1] = np.inf  # a robot is no pair with itself
-    return float(np.sqrt(d2.min()))
+    d2 += _self_pairs(n)  # a robot is no pair with itself: inf on the diagonal, 0 elsewhere
+    # math.sqrt and np.sqrt are both correctly rounded: the same float, without numpy's
+    # per-call overhead.
+    return math.sqrt(d2.min())
+
+
+@functools.lru_cache(maxsize=8)
+def _self_pairs(n: int) -> np.ndarray:
+    """inf on the diagonal, +0.0 elsewhere (d2 + 0.0 is d2, d2 >= 0). Shape (n, n)."""
+    diagonal = np.zeros((n, n))
+    diagonal.flat[:: n + 1] = np.inf
+    diagonal.flags.writeable = False
+    return diagonal

@@ -87,6 +87,8 @@ class Simulation:
             arena_size=s.arena_size,
         )
         self.safety = make_reference_filter(s, self.world)
+        self._all_working = np.ones(self.n, dtype=bool)
+        self._all_working.flags.writeable = False
         self.info = RunInfo(s, self.sensors, self.policy.eternal_links, self.world.hull_radius)
 
     @property
@@ -284,9 +286,12 @@ class Simulation:
             world.masses,
             world.force_limit,
         )
-        working = np.ones(self.n, dtype=bool) if episode.faults is None else episode.faults.working
-        # A failed robot's motors stop.
-        force = np.where(working[:, None], force, 0.0)
+        if episode.faults is None:
+            working = self._all_working
+        else:
+            working = episode.faults.working
+            # A failed robot's motors stop.
+            force = np.where(working[:, None], force, 0.0)
         world.step(force, s.control.substeps)
         self.field_model.advance(
             1.0 / s.control.rate, episode.sources.positions, world.positions(), working

@@ -218,11 +218,11 @@ class World:
 
     def positions(self) -> np.ndarray:
         """Robot positions. Shape (n, 2) [m]."""
-        return self.data.qpos[self.qpos_adr].copy()
+        return self.data.qpos[self.qpos_adr]  # a fancy index: already a copy
 
     def velocities(self) -> np.ndarray:
         """Robot velocities. Shape (n, 2) [m/s]."""
-        return self.data.qvel[self.dof_adr].copy()
+        return self.data.qvel[self.dof_adr]  # a fancy index: already a copy
 
     def set_sources(self, positions: np.ndarray) -> None:
         """Move the source markers. Shape (s, 2) [m]."""

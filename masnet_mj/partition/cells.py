@@ -75,10 +75,17 @@ def centroids_from_moments(
     Returns:
         Centroids, a new array. Shape (n, 2) [m].
     """
+    has_mass = masses > 0.0
+    if has_mass.all():
+        # Every cell has mass (most ticks): the same divisions and additions as below, on
+        # whole arrays rather than through boolean indices.
+        centroids = moments / masses[:, None]
+        if origin is not None:
+            centroids += origin
+        return centroids
     centroids = np.array(robots, dtype=float)
     # An empty or all-zero cell has no centroid (0/0 in eq. 7): its robot keeps its own
     # position as target, so it holds still until its cell gains mass.
-    has_mass = masses > 0.0
     centroids[has_mass] = moments[has_mass] / masses[has_mass, None]
     if origin is not None:
         centroids[has_mass] += origin

@@ -214,7 +214,9 @@ class PartitionTracker:
 
     def _decide(self, undecided: np.ndarray, robots: np.ndarray) -> np.ndarray:
         """Nearest robot of these sensors by the brute-force rule; store their keys."""
-        sx, sy = self._sensors_xy[:, undecided]
+        # take rather than [:, undecided]: a fifth of the fancy index's overhead on a few
+        # hundred sensors, the same values.
+        sx, sy = self._sensors_xy.take(undecided, axis=1)
         new, margin, nearest = nearest_two(sx, sy, robots)
         self._store_keys(undecided, margin, nearest)
         return new
