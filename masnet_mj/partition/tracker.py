@@ -28,6 +28,9 @@ _FEW_MOVES = 64
 # Moments per cell: phi, phi x, phi y, phi |x|^2 and the count of positive readings.
 _N_MOMENTS = 5
 _MOMENT_COLUMNS = np.arange(_N_MOMENTS)
+# With one region, the due sensors are looked for among the candidates of a scan that reached
+# this many ticks' spending ahead (at the last tick's rate); see PartitionTracker._due.
+_HORIZON_TICKS = 4.0
 
 
 class PartitionTracker:
@@ -97,6 +100,9 @@ class PartitionTracker:
         #: Per cell: sum phi, sum phi x, sum phi y, sum phi |x|^2, count of phi > 0. Shape (n, 5).
         self.moments = np.zeros((0, _N_MOMENTS))
         self._since_refresh = 0
+        # One region only: the sensors that may fall due before the budget passes _horizon.
+        self._candidates: np.ndarray | None = None
+        self._horizon = 0.0
         #: How many sensors the last update re-decided.
         self.last_redecided = 0
 
@@ -185,9 +191,10 @@ class PartitionTracker:
         n = len(robots)
         self._regions = Regions(self._sensors_xy.T, n)
         self._budget = np.zeros(self._regions.count)
+        self._candidates = None  # every key is new: see _due
         self._robot_regions = self._regions.of(robots)
         if n > BRUTE_FORCE_MAX_ROBOTS:
-            self._pairs = np.zeros((len(self._key), 2), dtype=np.intp)
+            self._pairs = np.zeros((2, len(self._key)), dtype=np.intp)  # rows: nearest, second
             self._third = np.zeros(len(self._key))
             self._budget_one = np.zeros(self._regions.count)
         else:
@@ -200,17 +207,32 @@ class PartitionTracker:
         step *= step
         moves = np.sqrt(step[:, 0] + step[:, 1])
         if regions.count == 1:
-            self._budget += _two_largest_sum(moves)
+            spent = _two_largest_sum(moves)
+            self._budget += spent
             if self._pairs is not None:
                 self._budget_one += float(moves.max())
-            return (self._key <= self._budget[0] + self._tol).nonzero()[0]
+            return self._due(float(self._budget[0] + self._tol), spent)
         now = regions.of(robots)
         largest = regions.spread(moves, self._robot_regions, now)
         self._robot_regions = now
         self._budget += 2.0 * largest
         if self._pairs is not None:
             self._budget_one += largest
-        return (self._key <= self._budget[regions.of_sensor] + self._tol).nonzero()[0]
+        return (self._key <= self._budget.take(regions.of_sensor) + self._tol).nonzero()[0]
+
+    def _due(self, limit: float, spent: float) -> np.ndarray:
+        """One region: the sensors with ``key <= limit``, in index order, without scanning all.
+
+        A scan keeps the *candidates*, the sensors with ``key <= horizon`` for a horizon a few
+        ticks' spending beyond ``limit``. Only re-decided sensors get new keys, and they are
+        candidates, so every other sensor's key stays above the horizon; until ``limit`` passes
+        it, the due sensors are the candidates' (the same set as a scan of all keys).
+        """
+        if self._candidates is None or limit > self._horizon:
+            self._horizon = limit + _HORIZON_TICKS * spent
+            self._candidates = (self._key <= self._horizon).nonzero()[0]
+        candidates = self._candidates
+        return candidates[self._key.take(candidates) <= limit]
 
     def _decide(self, undecided: np.ndarray, robots: np.ndarray) -> np.ndarray:
         """Nearest robot of these sensors by the brute-force rule; store their keys."""
@@ -221,13 +243,22 @@ class PartitionTracker:
         self._store_keys(undecided, margin, nearest)
         return new
 
-    def _store_keys(self, sensors: np.ndarray, margin: np.ndarray, nearest: np.ndarray) -> None:
+    def _store_keys(
+        self,
+        sensors: np.ndarray,
+        margin: np.ndarray,
+        nearest: np.ndarray,
+        their_regions: np.ndarray | None = None,
+    ) -> None:
+        """Keys of these sensors; ``their_regions``: ``regions.of_sensor[sensors]`` if known."""
         regions = self._regions
         if regions.count == 1:
             self._key[sensors] = margin + self._budget[0]
         else:
             margin = np.minimum(margin, regions.reach - nearest)
-            self._key[sensors] = margin + self._budget[regions.of_sensor[sensors]]
+            if their_regions is None:
+                their_regions = regions.of_sensor.take(sensors)
+            self._key[sensors] = margin + self._budget.take(their_regions)
 
     def _decide_by_pairs(self, undecided: np.ndarray, robots: np.ndarray) -> np.ndarray:
         """Many robots: settle a sensor between its last two nearest robots when it can.
@@ -240,17 +271,21 @@ class PartitionTracker:
         """
         assert self._pairs is not None
         regions = self._regions
-        sx, sy = self._sensors_xy[:, undecided]
-        a, b = self._pairs[undecided, 0], self._pairs[undecided, 1]
-        dx, dy = sx - robots[a, 0], sy - robots[a, 1]
+        # take() on 1-d rows rather than 2-d fancy indices: the same values, at a fraction of
+        # the indexing overhead (this runs over a sixth of the sensors per tick at 100 robots).
+        sx, sy = self._sensors_xy.take(undecided, axis=1)
+        a, b = self._pairs.take(undecided, axis=1)
+        rx, ry = robots[:, 0].copy(), robots[:, 1].copy()
+        dx, dy = sx - rx.take(a), sy - ry.take(a)
         da2 = dx * dx + dy * dy
-        dx, dy = sx - robots[b, 0], sy - robots[b, 1]
+        dx, dy = sx - rx.take(b), sy - ry.take(b)
         db2 = dx * dx + dy * dy
         a_first = (da2 < db2) | ((da2 == db2) & (a < b))  # the brute-force rule within the pair
         near, other = np.where(a_first, a, b), np.where(a_first, b, a)
         nearest = np.sqrt(np.minimum(da2, db2))
-        budget_one = self._budget_one[regions.of_sensor[undecided]]
-        floor = self._third[undecided] - budget_one
+        their_regions = regions.of_sensor.take(undecided)
+        budget_one = self._budget_one.take(their_regions)
+        floor = self._third.take(undecided) - budget_one
         margin = np.minimum(np.sqrt(np.maximum(da2, db2)), floor) - nearest
         unsettled = (floor <= nearest + self._tol).nonzero()[0]
         if len(unsettled):
@@ -261,8 +296,8 @@ class PartitionTracker:
             self._third[undecided[unsettled]] = (
                 np.minimum(d3, regions.reach) + (budget_one[unsettled])
             )
-        self._pairs[undecided, 0], self._pairs[undecided, 1] = near, other
-        self._store_keys(undecided, margin, nearest)
+        self._pairs[0][undecided], self._pairs[1][undecided] = near, other
+        self._store_keys(undecided, margin, nearest, their_regions)
         return near
 
     def information_uncertainty(self, robots: np.ndarray) -> float:
