@@ -76,7 +76,7 @@ def pd_force(
     """Motor force mass * u for the PD law, saturated at the force limit.
 
     Args:
-        mass: Robot masses, shape (n,) or scalar [kg]. Other arguments as in
+        mass: Robot masses, shape (n,), (n, 1) or scalar [kg]. Other arguments as in
             :func:`pd_acceleration`.
 
     Returns:

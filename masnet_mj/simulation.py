@@ -27,7 +27,7 @@ from masnet_mj.faults import (
     partition_working,
     remove_from_collisions,
 )
-from masnet_mj.fields import JobMeter, make_field_model
+from masnet_mj.fields import FieldModel, JobMeter, make_field_model
 from masnet_mj.layout import sensor_positions, start_positions
 from masnet_mj.partition import Partition, PartitionTracker
 from masnet_mj.policies import Observation, make_policy
@@ -87,8 +87,11 @@ class Simulation:
             arena_size=s.arena_size,
         )
         self.safety = make_reference_filter(s, self.world)
+        # Per-run constants of the tick: no faults, the PD law's masses, a field that evolves.
         self._all_working = np.ones(self.n, dtype=bool)
         self._all_working.flags.writeable = False
+        self._mass_column = self.world.masses[:, None]
+        self._field_advances = type(self.field_model).advance is not FieldModel.advance
         self.info = RunInfo(s, self.sensors, self.policy.eternal_links, self.world.hull_radius)
 
     @property
@@ -283,7 +286,7 @@ class Simulation:
             state.reference.velocities,
             s.control.kp * state.targets.gains,
             s.control.kd,
-            world.masses,
+            self._mass_column,
             world.force_limit,
         )
         if episode.faults is None:
@@ -293,9 +296,10 @@ class Simulation:
             # A failed robot's motors stop.
             force = np.where(working[:, None], force, 0.0)
         world.step(force, s.control.substeps)
-        self.field_model.advance(
-            1.0 / s.control.rate, episode.sources.positions, world.positions(), working
-        )
+        if self._field_advances:
+            self.field_model.advance(
+                1.0 / s.control.rate, episode.sources.positions, world.positions(), working
+            )
         if not self._sources_static():
             episode.sources.step(1.0 / s.control.rate, world.positions())
             world.set_sources(episode.sources.positions)

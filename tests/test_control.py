@@ -55,3 +55,14 @@ def test_per_robot_gain():
 
 def test_saturate_handles_zero_force():
     np.testing.assert_array_equal(saturate(np.zeros((3, 2)), 0.2), 0.0)
+
+
+def test_saturate_leaves_an_unsaturated_force_bit_for_bit():
+    rng = np.random.default_rng(0)
+    force = rng.uniform(-1.0, 1.0, (12, 2))
+    force[0] = [-0.0, 1.0]  # the limit itself and a signed zero
+    out = saturate(force, 1.0)
+    assert out.tobytes() == force.tobytes()
+    peak = np.abs(force).max(axis=1, keepdims=True)  # the general formula gives the same bits
+    general = np.minimum(np.maximum(force * np.minimum(1.0, 1.0 / peak), -1.0), 1.0)
+    assert out.tobytes() == general.tobytes()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from masnet_mj.cli import main
@@ -47,3 +48,30 @@ def test_a_sound_run_is_complete():
 
     result = Simulation(load_scenario(SCENARIO, duration=1.0)).run()
     assert result.status == "complete" and result.stop_reason is None
+
+
+def test_quick_check_defers_to_the_full_one_on_overflow_and_nan():
+    from dataclasses import replace
+
+    from masnet_mj.health import divergence
+    from masnet_mj.scenario import load_scenario
+    from masnet_mj.simulation import Simulation
+
+    states = []
+    Simulation(load_scenario(SCENARIO, duration=0.04)).run(observers=[states.append])
+    state = states[-1]
+    assert divergence(state, 1.0, 0.02) is None
+    # Finite but huge velocities overflow the quick check's sum: still sound.
+    huge = replace(state, velocities=np.full_like(state.velocities, 1e308))
+    with np.errstate(over="ignore"):  # as in the loop
+        assert divergence(huge, 1.0, 0.02) is None
+    nan = replace(state, velocities=np.full_like(state.velocities, np.nan))
+    assert divergence(nan, 1.0, 0.02) == (
+        "robot state is not finite at t = 0.04 s: the physics is unstable; lower control.kp, "
+        "control.force_limit or control.timestep"
+    )
+    outside = state.positions.copy()
+    outside[3] = [1.5, 0.5]
+    assert divergence(replace(state, positions=outside), 1.0, 0.02).startswith(
+        "robot 3 left the arena at t = 0.04 s at (1.5, 0.5)"
+    )

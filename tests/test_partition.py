@@ -204,3 +204,27 @@ def test_centroid_is_first_moment_over_mass_and_massless_cell_keeps_its_robot():
     got = centroids_from_moments(masses, moments, robots)
     got[1] = 9.0
     assert robots[1, 0] == 0.3  # a new array, not the robots'
+
+
+def test_tracker_due_sensors_are_those_of_a_full_scan():
+    # One region: the due sensors come from a scan's candidates; they must be every sensor whose
+    # key has run out, at every update, while the robots move and the spending varies.
+    rng = np.random.default_rng(3)
+    sensors = grid_sensors(60, 60)
+    robots = rng.uniform(0.1, 0.9, (12, 2))
+    tracker = PartitionTracker(sensors, 1.0 / len(sensors))
+    spend = tracker._spend
+    checked = []
+
+    def checked_spend(now: np.ndarray, previous: np.ndarray) -> np.ndarray:
+        due = spend(now, previous)
+        full_scan = (tracker._key <= tracker._budget[0] + tracker._tol).nonzero()[0]
+        np.testing.assert_array_equal(due, full_scan)
+        checked.append(len(due))
+        return due
+
+    tracker._spend = checked_spend  # type: ignore[method-assign]
+    for tick in range(120):
+        tracker.update(robots, np.ones(len(sensors)))
+        robots = np.clip(robots + rng.normal(0, 0.004 * (1 + tick % 7), robots.shape), 0, 1)
+    assert len(checked) == 119 and 0 < min(checked) and max(checked) < len(sensors)

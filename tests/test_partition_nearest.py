@@ -58,3 +58,15 @@ def test_grid_of_coincident_distances_matches_brute_force(spacing):
     tracker = PartitionTracker(sensors, 1.0 / len(sensors), static_readings=np.ones(len(sensors)))
     np.testing.assert_array_equal(tracker.update(robots).assignment, brute)
     np.testing.assert_array_equal(tracker.update(robots).assignment, brute)  # ties re-decided
+
+
+@pytest.mark.parametrize("rows", (2, 12, 32, 255))
+def test_first_minimum_is_argmin_with_ties_inf_and_nan(rows):
+    from masnet_mj.partition.nearest import _first_minimum
+
+    rng = np.random.default_rng(rows)
+    d2 = rng.integers(0, 3, (rows, 2000)).astype(float)  # many ties in every column
+    d2[:, 5] = np.inf
+    np.testing.assert_array_equal(_first_minimum(d2), d2.argmin(axis=0))
+    d2[rows - 1, 9] = np.nan  # argmin takes the first NaN
+    np.testing.assert_array_equal(_first_minimum(d2), d2.argmin(axis=0))

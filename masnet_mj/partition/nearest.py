@@ -21,6 +21,9 @@ TIE_RTOL = 1e-9
 BRUTE_FORCE_MAX_ROBOTS = 32
 # Sensors per broadcast block of the brute force: bounds the (block, n) scratch arrays.
 _BLOCK = 8192
+# From this many sensors on, _first_minimum beats numpy's argmin along axis 0 (measured).
+_FEW_COLUMNS = 512
+_DESCENDING_WEIGHTS = np.arange(255, 0, -1, dtype=np.uint8)
 
 
 def nearest_robot_brute_force(sensors: np.ndarray, robots: np.ndarray) -> np.ndarray:
@@ -128,11 +131,29 @@ def _nearest_two_brute_force(
     d2 = dx * dx
     dy *= dy
     d2 += dy
-    best = d2.argmin(axis=0)
+    best = _first_minimum(d2)
     columns = np.arange(len(sx))
     nearest = np.sqrt(d2[best, columns])
     d2[best, columns] = np.inf
     return best, np.sqrt(d2.min(axis=0)) - nearest, nearest
+
+
+def _first_minimum(d2: np.ndarray) -> np.ndarray:
+    """``d2.argmin(axis=0)`` for at most 255 rows: the row of each column's first minimum.
+
+    numpy's argmin along axis 0 calls its kernel once per column; for many columns it is
+    faster to mark each column's minima (a reduction along axis 0 is vectorised), weight them
+    n, n - 1, ..., 1 down the rows and take the largest weight: the first minimum, as argmin.
+    A column with a NaN has no marked minimum; then argmin decides, NaN first as it does.
+    """
+    n, k = d2.shape
+    if k < _FEW_COLUMNS or n > 255:
+        return d2.argmin(axis=0)
+    minima = (d2 == d2.min(axis=0)).view(np.uint8)
+    weight = n - (minima * _DESCENDING_WEIGHTS[-n:, None]).max(axis=0).astype(np.intp)
+    if weight.max() >= n:  # a column without a minimum: NaN
+        return d2.argmin(axis=0)
+    return weight
 
 
 def _nearest_two_kdtree(

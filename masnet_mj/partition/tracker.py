@@ -176,7 +176,7 @@ class PartitionTracker:
         self._since_refresh += 1
         if not len(changed):
             return
-        weights = self._weights[changed]
+        weights = self._weights.take(changed, axis=0)
         if len(changed) <= _FEW_MOVES:
             np.subtract.at(self.moments, old, weights)
             np.add.at(self.moments, new, weights)
@@ -184,7 +184,9 @@ class PartitionTracker:
             self.moments += _cell_moves(old, new, weights, n)
         # A cell left without a positive reading has exactly zero mass, whatever the rounding
         # of the subtractions left, as the stateless partition has.
-        self.moments[self.moments[:, 4] == 0.0] = 0.0
+        emptied = self.moments[:, 4] == 0.0
+        if emptied.any():
+            self.moments[emptied] = 0.0
 
     def _start(self, robots: np.ndarray) -> None:
         """Budgets and regions for a new set of robots; every sensor undecided."""
