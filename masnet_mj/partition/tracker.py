@@ -220,7 +220,8 @@ class PartitionTracker:
         self._budget += 2.0 * largest
         if self._pairs is not None:
             self._budget_one += largest
-        return (self._key <= self._budget.take(regions.of_sensor) + self._tol).nonzero()[0]
+        # budget + tol once per region, then spread over the sensors: the same sums.
+        return (self._key <= (self._budget + self._tol).take(regions.of_sensor)).nonzero()[0]
 
     def _due(self, limit: float, spent: float) -> np.ndarray:
         """One region: the sensors with ``key <= limit``, in index order, without scanning all.
