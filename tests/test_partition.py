@@ -228,3 +228,22 @@ def test_tracker_due_sensors_are_those_of_a_full_scan():
         tracker.update(robots, np.ones(len(sensors)))
         robots = np.clip(robots + rng.normal(0, 0.004 * (1 + tick % 7), robots.shape), 0, 1)
     assert len(checked) == 119 and 0 < min(checked) and max(checked) < len(sensors)
+
+
+def test_regions_spread_is_the_largest_step_over_each_3x3_block():
+    from scipy.ndimage import maximum_filter
+
+    from masnet_mj.partition.regions import Regions
+
+    rng = np.random.default_rng(5)
+    regions = Regions(rng.uniform(0, 3, (5000, 2)), 100)
+    assert regions.side == 5
+    for _ in range(20):
+        robots = rng.uniform(0, 3, (100, 2))
+        moves = rng.uniform(0, 0.01, 100)
+        before, after = regions.of(robots), regions.of(robots + rng.normal(0, 0.5, robots.shape))
+        largest = np.zeros(regions.count)
+        np.maximum.at(largest, before, moves)
+        np.maximum.at(largest, after, moves)
+        block = maximum_filter(largest.reshape(5, 5), size=3, mode="constant").ravel()
+        np.testing.assert_array_equal(regions.spread(moves, before, after), block)

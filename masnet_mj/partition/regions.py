@@ -1,12 +1,11 @@
 """A grid of regions over the sensors, so that a robot's step spends only nearby budgets.
 
-Used by :class:`~masnet_mj.partition.PartitionTracker`. Plain numpy and scipy.
+Used by :class:`~masnet_mj.partition.PartitionTracker`. Plain numpy.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import maximum_filter
 
 
 class Regions:
@@ -52,5 +51,12 @@ class Regions:
         largest = np.zeros(self.count)
         np.maximum.at(largest, before, moves)
         np.maximum.at(largest, after, moves)
-        near = maximum_filter(largest.reshape(self.side, self.side), size=3, mode="constant")
+        # The largest over each region's 3 x 3 block (outside the grid counts as 0, as steps
+        # are >= 0): a separable maximum over shifted views, the same values as scipy's
+        # maximum_filter(size=3, mode="constant") at a fraction of its call overhead.
+        side = self.side
+        padded = np.zeros((side + 2, side + 2))
+        padded[1:-1, 1:-1] = largest.reshape(side, side)
+        rows = np.maximum(np.maximum(padded[:-2], padded[1:-1]), padded[2:])
+        near = np.maximum(np.maximum(rows[:, :-2], rows[:, 1:-1]), rows[:, 2:])
         return near.ravel()
