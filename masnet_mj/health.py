@@ -8,6 +8,8 @@ happens, and the run stops there with one line naming the likely cause.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from masnet_mj.tick import TickState
@@ -38,7 +40,7 @@ def _surely_sound(state: TickState, arena_size: float, hull_radius: float) -> bo
         + state.h2
         + state.mean_centroid_distance
     )
-    return bool(np.isfinite(total))
+    return math.isfinite(total)
 
 
 def _cause(state: TickState, arena_size: float, hull_radius: float) -> str | None:

@@ -67,6 +67,6 @@ def test_first_minimum_is_argmin_with_ties_inf_and_nan(rows):
     rng = np.random.default_rng(rows)
     d2 = rng.integers(0, 3, (rows, 2000)).astype(float)  # many ties in every column
     d2[:, 5] = np.inf
-    np.testing.assert_array_equal(_first_minimum(d2), d2.argmin(axis=0))
+    np.testing.assert_array_equal(_first_minimum(d2, d2.min(axis=0)), d2.argmin(axis=0))
     d2[rows - 1, 9] = np.nan  # argmin takes the first NaN
-    np.testing.assert_array_equal(_first_minimum(d2), d2.argmin(axis=0))
+    np.testing.assert_array_equal(_first_minimum(d2, d2.min(axis=0)), d2.argmin(axis=0))

@@ -24,6 +24,7 @@ _BLOCK = 8192
 # From this many sensors on, _first_minimum beats numpy's argmin along axis 0 (measured).
 _FEW_COLUMNS = 512
 _DESCENDING_WEIGHTS = np.arange(255, 0, -1, dtype=np.uint8)
+_COLUMNS = np.arange(_BLOCK)  # column indices of a brute-force block (at most _BLOCK sensors)
 
 
 def nearest_robot_brute_force(sensors: np.ndarray, robots: np.ndarray) -> np.ndarray:
@@ -126,30 +127,35 @@ def _nearest_two_brute_force(
     # The same operations, in the same order, as _squared_distances, with the robots along
     # axis 0 where numpy reduces fastest: argmin is the brute-force rule bit for bit, the
     # lowest index winning ties.
-    dx = sx - robots[:, 0:1]
+    # (In place: the same products and sums, fewer temporaries.)
+    d2 = sx - robots[:, 0:1]
     dy = sy - robots[:, 1:2]
-    d2 = dx * dx
+    d2 *= d2
     dy *= dy
     d2 += dy
-    best = _first_minimum(d2)
-    columns = np.arange(len(sx))
-    nearest = np.sqrt(d2[best, columns])
-    d2[best, columns] = np.inf
+    smallest = d2.min(axis=0)  # each column's d2[best], NaN where argmin takes a NaN
+    best = _first_minimum(d2, smallest)
+    nearest = np.sqrt(smallest)
+    d2[best, _COLUMNS[: len(sx)]] = np.inf
     return best, np.sqrt(d2.min(axis=0)) - nearest, nearest
 
 
-def _first_minimum(d2: np.ndarray) -> np.ndarray:
+def _first_minimum(d2: np.ndarray, smallest: np.ndarray) -> np.ndarray:
     """``d2.argmin(axis=0)`` for at most 255 rows: the row of each column's first minimum.
 
     numpy's argmin along axis 0 calls its kernel once per column; for many columns it is
     faster to mark each column's minima (a reduction along axis 0 is vectorised), weight them
     n, n - 1, ..., 1 down the rows and take the largest weight: the first minimum, as argmin.
     A column with a NaN has no marked minimum; then argmin decides, NaN first as it does.
+
+    Args:
+        d2: Shape (n, k).
+        smallest: ``d2.min(axis=0)``. Shape (k,).
     """
     n, k = d2.shape
     if k < _FEW_COLUMNS or n > 255:
         return d2.argmin(axis=0)
-    minima = (d2 == d2.min(axis=0)).view(np.uint8)
+    minima = (d2 == smallest).view(np.uint8)
     weight = n - (minima * _DESCENDING_WEIGHTS[-n:, None]).max(axis=0).astype(np.intp)
     if weight.max() >= n:  # a column without a minimum: NaN
         return d2.argmin(axis=0)
