@@ -20,7 +20,8 @@ Prints ONE JSON object on stdout (progress goes to stderr):
   is not counted, the run's own set-up is). ``run_detail`` repeats it with ``safety.mode =
   "none"``.
 - ``overhead_ratio``: that run's wall time over a bare loop of the same number of ``mj_step``
-  calls, measured alternately with it.
+  calls, measured alternately with it. ``run_detail`` also gives both figures on the process's
+  CPU clock (``cpu``), steadier when other processes share the cores.
 - ``swarm_loop`` (with ``--swarm``): the full loop's time per control tick by stage at 12,
   100, 300 and 1000 robots, and each configuration's peak memory, from
   ``benchmarks/swarm_loop.py`` (one subprocess per configuration; about ten minutes).
@@ -40,6 +41,7 @@ import platform
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
@@ -59,6 +61,8 @@ from masnet_mj.scenario import ROBOT_RADIUS, Scenario, load_scenario  # noqa: E4
 from masnet_mj.simulation import Simulation  # noqa: E402
 
 PAPER_CVT = ROOT / "scenarios" / "paper-static-cvt.toml"
+
+Clock = Callable[[], float]
 
 # (label, robots, sensor grid)
 SIZES = (("12x1e4", 12, (100, 100)), ("100x1e5", 100, (400, 250)), ("1000x1e6", 1000, (1000, 1000)))
@@ -226,22 +230,22 @@ def tick_benchmarks(tick_counts: dict[str, int], repeats: dict[str, int], whole_
 # Whole runs against bare physics.
 
 
-def bare_physics_s(scenario: Scenario, steps: int) -> float:
-    """Wall time of ``steps`` bare mj_step calls on the scenario's world, from its start."""
+def bare_physics_s(scenario: Scenario, steps: int, clock: Clock = time.perf_counter) -> float:
+    """Time of ``steps`` bare mj_step calls on the scenario's world, from its start."""
     world = Simulation(scenario).world
     model, data = world.model, world.data
-    started = time.perf_counter()
+    started = clock()
     for _ in range(steps):
         mujoco.mj_step(model, data)
-    return time.perf_counter() - started
+    return clock() - started
 
 
-def run_wall_s(scenario: Scenario) -> tuple[float, np.ndarray]:
-    """Wall time of Simulation.run() (the world's build excluded) and the final positions."""
+def run_wall_s(scenario: Scenario, clock: Clock = time.perf_counter) -> tuple[float, np.ndarray]:
+    """Time of Simulation.run() (the world's build excluded) and the final positions."""
     sim = Simulation(scenario)
-    started = time.perf_counter()
+    started = clock()
     result = sim.run()
-    return time.perf_counter() - started, result.positions_final
+    return clock() - started, result.positions_final
 
 
 def bench_physics_step_us(repeats: int, steps: int = 10_000) -> float:
@@ -250,18 +254,30 @@ def bench_physics_step_us(repeats: int, steps: int = 10_000) -> float:
 
 
 def bench_realtime(repeats: int, overrides: tuple[str, ...] = ()) -> dict:
+    """Wall-clock figures, and the same on the process's CPU clock (``cpu``): on a shared
+    machine the CPU clock leaves out the time other processes hold the core."""
     scenario = load_scenario(PAPER_CVT, list(overrides))
     steps = scenario.n_ticks * scenario.control.substeps
-    runs, bare = [], []
+    clocks = {"wall": time.perf_counter, "cpu": time.process_time}
+    runs: dict[str, list[float]] = {name: [] for name in clocks}
+    bare: dict[str, list[float]] = {name: [] for name in clocks}
     for _ in range(repeats):  # alternate, so drifts in the machine's load hit both alike
-        runs.append(run_wall_s(scenario)[0])
-        bare.append(bare_physics_s(scenario, steps))
-    run, physics = statistics.median(runs), statistics.median(bare)
+        for name, clock in clocks.items():
+            runs[name].append(run_wall_s(scenario, clock)[0])
+            bare[name].append(bare_physics_s(scenario, steps, clock))
+    run, physics = statistics.median(runs["wall"]), statistics.median(bare["wall"])
+    cpu_run, cpu_physics = statistics.median(runs["cpu"]), statistics.median(bare["cpu"])
     return {
         "realtime_factor": scenario.duration / run,
         "overhead_ratio": run / physics,
         "run_wall_s": run,
         "bare_physics_wall_s": physics,
+        "cpu": {
+            "realtime_factor": scenario.duration / cpu_run,
+            "overhead_ratio": cpu_run / cpu_physics,
+            "run_s": cpu_run,
+            "bare_physics_s": cpu_physics,
+        },
         "physics_steps": steps,
         "safety": scenario.safety.mode,
     }
