@@ -50,7 +50,12 @@ def saturate(force: np.ndarray, limit: float) -> np.ndarray:
     Returns:
         Shape (n, 2) [N].
     """
-    peak = np.abs(force).max(axis=1, keepdims=True)
+    magnitude = np.abs(force)
+    if magnitude.max(initial=0.0) <= limit:
+        # No robot saturates (most ticks): every scale below is exactly 1.0 and the clip keeps
+        # every component, so the force is returned as it is. (NaN fails the test.)
+        return force
+    peak = magnitude.max(axis=1, keepdims=True)
     scale = np.minimum(1.0, limit / np.maximum(peak, 1e-300))
     # The clip only removes the last-bit rounding of the scaling: the result never exceeds limit.
     # (minimum/maximum rather than np.clip: the same result at a third of the call overhead,
@@ -71,7 +76,7 @@ def pd_force(
     """Motor force mass * u for the PD law, saturated at the force limit.
 
     Args:
-        mass: Robot masses, shape (n,) or scalar [kg]. Other arguments as in
+        mass: Robot masses, shape (n,), (n, 1) or scalar [kg]. Other arguments as in
             :func:`pd_acceleration`.
 
     Returns:
