@@ -6,6 +6,7 @@ never the simulation's own attributes; they must not modify the arrays.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
 from functools import cached_property
@@ -135,7 +136,7 @@ class TickState:
     robot_contacts: int
     field: DensitySample | None
     arena_size: float
-    policy_cells: list[np.ndarray] | None = None
+    policy_cells: Sequence[np.ndarray] | None = None
     #: Further per-tick figures by name (the field model's, the faults'), e.g. ``gas_remaining``.
     extra: dict[str, float] = dataclass_field(default_factory=dict)
     #: Which robots work (a ``robot_fails`` fault stops one), or None when all do. Shape (n,).
@@ -145,11 +146,12 @@ class TickState:
     def cells(self) -> list[np.ndarray] | None:
         """The robots' exact Voronoi cells clipped to the arena, each shape (k, 2) [m].
 
-        The policy's own when it computed them, else computed on first access; None when two
-        robots coincide (no diagram exists).
+        The policy's own when it has them (built now from its diagram if it handed on
+        :class:`~masnet_mj.voronoi.LazyCells`: one qhull call per tick), else computed on first
+        access; None when two robots coincide (no diagram exists).
         """
         if self.policy_cells is not None:
-            return self.policy_cells
+            return list(self.policy_cells)
         try:
             return bounded_voronoi(self.positions, self.arena_size).cells
         except ValueError:

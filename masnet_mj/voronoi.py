@@ -9,11 +9,18 @@ diagram (about n log n, qhull's cost); :func:`bounded_voronoi` is the reference,
 builds every cell (all sorted at once, no loop in Python per cell). Both keep a pair iff its
 Voronoi ridge is longer than ``_MIN_RIDGE``; tests check they agree on random and
 near-degenerate configurations (tests/test_voronoi.py).
+
+:class:`VoronoiDiagram` is one qhull diagram read both ways: its neighbour pairs are
+:func:`voronoi_neighbours`'s and its cells, built on first access, :func:`bounded_voronoi`'s, to
+the bit. The consensus policy needs the pairs every tick and a recording the cells on some
+ticks: one diagram per tick serves both.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from collections.abc import Iterator, Sequence
+from functools import cached_property
+from typing import NamedTuple, overload
 
 import numpy as np
 from scipy.spatial import QhullError, Voronoi
@@ -48,8 +55,7 @@ def bounded_voronoi(points: np.ndarray, size: float = 1.0) -> BoundedVoronoi:
     points = np.asarray(points, dtype=float)
     n = len(points)
     if n == 1:
-        square = np.array([[0.0, 0.0], [size, 0.0], [size, size], [0.0, size]])
-        return BoundedVoronoi(cells=[square], neighbours=np.zeros((0, 2), dtype=np.intp))
+        return BoundedVoronoi(cells=[_square(size)], neighbours=np.zeros((0, 2), dtype=np.intp))
     mirrored = _mirrored(points, size)
     try:
         vor = Voronoi(mirrored)
@@ -83,23 +89,85 @@ def voronoi_neighbours(points: np.ndarray, size: float = 1.0) -> np.ndarray:
     Returns:
         Pairs (i < j), sorted. Shape (p, 2) int.
     """
-    points = np.asarray(points, dtype=float)
-    n = len(points)
-    if n < 2:
-        return np.zeros((0, 2), dtype=np.intp)
-    try:
-        vor = Voronoi(_mirrored(points, size))
-    except QhullError as exc:
-        raise ValueError(f"Voronoi diagram failed (coincident generators?): {exc}") from None
-    ridges = vor.ridge_points
-    inside = (ridges[:, 0] < n) & (ridges[:, 1] < n)
-    # In 2-D every ridge has two vertex ids (-1 for a vertex at infinity); ridges between two
-    # original generators are bounded, since the mirror images surround them.
-    ends = np.asarray(vor.ridge_vertices, dtype=np.intp).reshape(-1, 2)[inside]
-    length = np.linalg.norm(vor.vertices[ends[:, 0]] - vor.vertices[ends[:, 1]], axis=1)
-    pairs = np.sort(ridges[inside][length > _MIN_RIDGE], axis=1)
-    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
-    return pairs[order].astype(np.intp)
+    return VoronoiDiagram(points, size).neighbours
+
+
+class VoronoiDiagram:
+    """qhull's diagram of the generators mirrored across the walls, built once, read twice.
+
+    Args:
+        points: Generators, strictly inside the square and pairwise distinct. Shape (n, 2) [m].
+        size: Side of the square [m].
+
+    Raises:
+        ValueError: If qhull fails (coincident generators).
+    """
+
+    def __init__(self, points: np.ndarray, size: float = 1.0) -> None:
+        points = np.asarray(points, dtype=float)
+        self.n, self.size = len(points), size
+        self._vor: Voronoi | None = None
+        if self.n < 2:  # one cell is the whole square; no diagram to build
+            return
+        try:
+            self._vor = Voronoi(_mirrored(points, size))
+        except QhullError as exc:
+            raise ValueError(f"Voronoi diagram failed (coincident generators?): {exc}") from None
+
+    @cached_property
+    def neighbours(self) -> np.ndarray:
+        """Pairs (i < j) of cells that share a boundary segment, sorted. Shape (p, 2) int."""
+        vor, n = self._vor, self.n
+        if vor is None:
+            return np.zeros((0, 2), dtype=np.intp)
+        ridges = vor.ridge_points
+        inside = (ridges[:, 0] < n) & (ridges[:, 1] < n)
+        # In 2-D every ridge has two vertex ids (-1 for a vertex at infinity); ridges between
+        # two original generators are bounded, since the mirror images surround them.
+        ends = np.asarray(vor.ridge_vertices, dtype=np.intp).reshape(-1, 2)[inside]
+        length = np.linalg.norm(vor.vertices[ends[:, 0]] - vor.vertices[ends[:, 1]], axis=1)
+        pairs = np.sort(ridges[inside][length > _MIN_RIDGE], axis=1)
+        order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+        return pairs[order].astype(np.intp)
+
+    @cached_property
+    def cells(self) -> list[np.ndarray]:
+        """The cells clipped to the square, counter-clockwise; :func:`bounded_voronoi`'s."""
+        if self._vor is None:
+            return [_square(self.size)] if self.n else []
+        return _cells(self._vor, self.n, self.size)
+
+    def lazy_cells(self) -> LazyCells:
+        """The cells as a sequence that builds them on first access (see :class:`LazyCells`)."""
+        return LazyCells(self)
+
+
+class LazyCells(Sequence[np.ndarray]):
+    """A diagram's cells, built when first read: a policy that needs only the neighbours hands
+    these on, and an observer that draws the cells pays for them only on the ticks it draws."""
+
+    def __init__(self, diagram: VoronoiDiagram) -> None:
+        self._diagram = diagram
+
+    def __len__(self) -> int:
+        return self._diagram.n
+
+    @overload
+    def __getitem__(self, index: int) -> np.ndarray: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> list[np.ndarray]: ...
+
+    def __getitem__(self, index: int | slice) -> np.ndarray | list[np.ndarray]:
+        return self._diagram.cells[index]
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        return iter(self._diagram.cells)
+
+
+def _square(size: float) -> np.ndarray:
+    """The arena as a counter-clockwise polygon. Shape (4, 2) [m]."""
+    return np.array([[0.0, 0.0], [size, 0.0], [size, size], [0.0, size]])
 
 
 def _cells(vor: Voronoi, n: int, size: float) -> list[np.ndarray]:

@@ -3,7 +3,7 @@ import pytest
 
 from masnet_mj.partition import nearest_robot_brute_force
 from masnet_mj.placement import grid_sensors
-from masnet_mj.voronoi import bounded_voronoi, voronoi_neighbours
+from masnet_mj.voronoi import VoronoiDiagram, bounded_voronoi, voronoi_neighbours
 
 
 def _area(poly):
@@ -128,3 +128,32 @@ def test_cells_sorted_at_once_equal_the_cells_sorted_one_by_one(n: int) -> None:
         assert len(actual) == len(expected), name
         for a, e in zip(actual, expected, strict=True):
             np.testing.assert_array_equal(a, e, err_msg=name)
+
+
+# One diagram read both ways is the reference read once each way.
+
+
+@pytest.mark.parametrize(("n", "size"), [(1, 1.0), (12, 1.0), (100, 1.0), (40, 3.0)])
+def test_one_diagram_gives_the_reference_cells_and_neighbours_bit_for_bit(
+    n: int, size: float
+) -> None:
+    rng = np.random.default_rng(n)
+    for name, points in _layouts(n, rng).items():
+        points = points * size
+        reference = bounded_voronoi(points, size)
+        diagram = VoronoiDiagram(points, size)
+        np.testing.assert_array_equal(diagram.neighbours, reference.neighbours, err_msg=name)
+        assert len(diagram.cells) == len(reference.cells), name
+        for a, e in zip(diagram.cells, reference.cells, strict=True):
+            np.testing.assert_array_equal(a, e, err_msg=name)
+
+
+def test_lazy_cells_are_built_on_first_read_only() -> None:
+    points = np.random.default_rng(3).uniform(0.05, 0.95, (12, 2))
+    diagram = VoronoiDiagram(points)
+    cells = diagram.lazy_cells()
+    assert len(cells) == 12 and "cells" not in vars(diagram)
+    first = cells[0]
+    assert "cells" in vars(diagram)
+    assert first is diagram.cells[0]
+    assert all(a is b for a, b in zip(cells, diagram.cells, strict=True))

@@ -10,6 +10,7 @@ MuJoCo nor Rerun.
 from __future__ import annotations
 
 import abc
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
@@ -55,13 +56,15 @@ class Decision(NamedTuple):
         targets: Target, gain on kp, mode and leader per robot.
         temporary_links: Robot pairs the policy linked this tick (consensus: Voronoi
             neighbours). Shape (p, 2) int.
-        cells: The robots' exact Voronoi cells clipped to the arena, if the policy computed
-            them (else observers compute them on demand). Each shape (k, 2) [m].
+        cells: The robots' exact Voronoi cells clipped to the arena, if the policy has them
+            (else observers compute them on demand): a list, or a sequence that builds them on
+            first access from the policy's own diagram (:class:`~masnet_mj.voronoi.LazyCells`).
+            Each shape (k, 2) [m].
     """
 
     targets: Targets
     temporary_links: np.ndarray = NO_LINKS
-    cells: list[np.ndarray] | None = None
+    cells: Sequence[np.ndarray] | None = None
 
 
 class Policy(abc.ABC):

@@ -25,7 +25,7 @@ from masnet_mj import graph
 from masnet_mj.policies.base import Decision, Observation, Policy
 from masnet_mj.policies.smoothing import TargetSmoother
 from masnet_mj.policies.targets import MODE_CVT, MODE_ENCROACH, Targets
-from masnet_mj.voronoi import voronoi_neighbours
+from masnet_mj.voronoi import VoronoiDiagram
 
 if TYPE_CHECKING:
     from masnet_mj.scenario import Scenario
@@ -55,8 +55,9 @@ class ConsensusPolicy(Policy):
 
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
         positions = observation.positions
-        # The cells are not needed here: observers that draw them compute them on demand.
-        temporary_links = voronoi_neighbours(positions, self.arena_size)
+        # One diagram for the links and, built only if an observer reads them, the cells.
+        diagram = VoronoiDiagram(positions, self.arena_size)
+        temporary_links = diagram.neighbours
         centroids = observation.partition.centroids
         self._count_tick(rng)
         if self._last is None or self._tick % self.ticks_per_decision == 0:
@@ -77,7 +78,7 @@ class ConsensusPolicy(Policy):
             rng.uniform(size=self.n)  # the tick's draws, unused: the stream stays the same
             targets = _keep_choice(self._last, positions, centroids)
         targets = self.smoother.smooth(targets)
-        return Decision(targets, temporary_links=temporary_links)
+        return Decision(targets, temporary_links=temporary_links, cells=diagram.lazy_cells())
 
     def _count_tick(self, rng: np.random.Generator) -> None:
         # Each run hands the policy a fresh random stream: a new stream starts a new run, so
