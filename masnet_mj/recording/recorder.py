@@ -5,7 +5,9 @@ a frame at the logging rate (``hz`` of simulated time, 20 by default), independe
 control rate, and at the final state. It reads only :class:`~masnet_mj.tick.RunInfo` and the
 tick states, so a recorded run is the same run as an unrecorded one. A frame carries only what
 moved; what changes rarely (heat map, mode colours, trails, sensor classes) is re-logged only
-when it changed. The scalar series are buffered and sent in columns.
+when it changed. What a frame logs is buffered and sent in columns (:mod:`.buffer`, and the
+scalar series from :mod:`.columns`), every ``SERIES_FLUSH_ROWS`` frames and at :meth:`close`;
+only the heat maps, camera frames and fleet events are logged as they come.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import rerun as rr
 
 from masnet_mj.naming import robot_name
 from masnet_mj.placement import grid_sensors
-from masnet_mj.recording.arrow import line_strips, segments, strips
+from masnet_mj.recording.buffer import ColumnBuffer, Component
 from masnet_mj.recording.columns import SERIES, Row, columns
 from masnet_mj.recording.static import FIELD_PIXELS, log_static
 from masnet_mj.recording.stream import scenario_document
@@ -37,10 +39,8 @@ TRAIL_STEP = 0.01
 #: of a hull radius, under the width of a cell's outline), or on the last frame: computing
 #: them is the largest part of a frame.
 CELL_RELOG_DISTANCE = 0.002
-#: Scalar rows are buffered and sent with send_columns once this many have gathered.
+#: Frames are buffered and sent with send_columns once this many have gathered.
 SERIES_FLUSH_ROWS = 40
-# The point sets sent in columns, in the order of a buffered frame's arrays after (tick, time).
-_POINT_PATHS = ("arena/robots", "arena/sources", "arena/centroids", "arena/targets")
 
 
 class Recorder:
@@ -91,7 +91,8 @@ class Recorder:
         self._trail_logged: np.ndarray | None = None
         self._cells_positions: np.ndarray | None = None
         self._working: np.ndarray | None = None
-        self._points: list[tuple[int, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        self._buffer = ColumnBuffer()
+        self._at = (0, 0.0)  # the (tick, time) of the frame being logged
         self._assignment_logged: np.ndarray | None = None
         self._assignment_seen: np.ndarray | None = None
         self._rows: list[Row] = []
@@ -118,25 +119,27 @@ class Recorder:
         self.log_tick(state)
 
     def log_tick(self, state: TickState) -> None:
-        """Log one frame of the arena and buffer one row of the series."""
-        rec = self.rec
-        rec.set_time("tick", sequence=state.tick)
-        rec.set_time("sim_time", duration=state.time)
+        """Buffer one frame of the arena and one row of the series."""
+        self._at = (state.tick, state.time)
         positions = state.positions
         if state.field is not None:
             self.log_field(state.field)
         self.log_robots(positions)
         self.log_discrete_cells(state.partition.assignment)
         targets = state.targets.positions
-        # The point sets of fixed size go out in columns with the series (see flush_points).
-        self._points.append(
-            (state.tick, state.time, positions, state.sources, state.partition.centroids, targets)
-        )
-        rec.log("arena/target_segments", line_strips(segments(positions, targets)))
+        for path, points in (
+            ("arena/robots", positions),
+            ("arena/sources", state.sources),
+            ("arena/centroids", state.partition.centroids),
+            ("arena/targets", targets),
+        ):
+            self._add(path, Component.POSITIONS, points)
+        self._add_segments("arena/target_segments", positions, targets)
         self.log_cells(state)
         self.log_links(positions, state.temporary_links)
         if self.frames is not None:
-            rec.log("camera/top_down", rr.Image(self.frames()).compress(jpeg_quality=85))
+            self._set_time()
+            self.rec.log("camera/top_down", rr.Image(self.frames()).compress(jpeg_quality=85))
         # One tuple, appended in one step: a Ctrl-C between two statements never leaves the
         # series columns of unequal length.
         self._rows.append(
@@ -151,8 +154,24 @@ class Recorder:
             )
         )
         if len(self._rows) >= SERIES_FLUSH_ROWS:
-            self.flush_points()
+            self.flush_frames()
             self.flush_series()
+
+    def _add(
+        self, path: str, component: Component, values: np.ndarray, lengths: np.ndarray | None = None
+    ) -> None:
+        """Buffer a component of the frame being logged."""
+        self._buffer.add(path, component, *self._at, values, lengths)
+
+    def _add_segments(self, path: str, a: np.ndarray, b: np.ndarray) -> None:
+        """Buffer two-point strips from a[k] to b[k], each shape (k, 2) [m]."""
+        vertices = np.stack([a, b], axis=1).reshape(-1, 2)
+        self._add(path, Component.STRIPS, vertices, np.full(len(a), 2))
+
+    def _set_time(self) -> None:
+        """The stream's time, for what is logged rather than buffered."""
+        self.rec.set_time("tick", sequence=self._at[0])
+        self.rec.set_time("sim_time", duration=self._at[1])
 
     def log_field(self, field: DensitySample) -> None:
         """Re-log the heat map if a source moved by a pixel since the last one, or the gas
@@ -175,6 +194,7 @@ class Recorder:
             # leaks from nothing raises it to the most seen so far).
             self._field_vmax = max(self._field_vmax or 0.0, float(phi.max()))
         image = heat_colors(phi, self.threshold, self._field_vmax)
+        self._set_time()
         self.rec.log(
             "arena/field",
             rr.Image(image.reshape(FIELD_PIXELS, FIELD_PIXELS, 3), draw_order=Z_FIELD),
@@ -189,8 +209,8 @@ class Recorder:
         self._working = state.working.copy()
         if not (len(failed) or len(joined)):
             return
-        self.rec.set_time("tick", sequence=state.tick)
-        self.rec.set_time("sim_time", duration=state.time)
+        self._at = (state.tick, state.time)
+        self._set_time()
         for robots, what in ((failed, "failed"), (joined, "joined")):
             if len(robots):
                 names = ", ".join(robot_name(int(i)) for i in robots)
@@ -198,19 +218,18 @@ class Recorder:
 
     def log_robots(self, positions: np.ndarray) -> None:
         """Robots coloured by mode (the colours only when a mode changed), and their trails."""
-        rec = self.rec
         if self._modes_logged is None or not np.array_equal(self._modes, self._modes_logged):
             self._modes_logged = self._modes.copy()
             colors = MODE_COLORS[self._modes]
-            rec.log("arena/robots", rr.Points2D.from_fields(colors=colors))
-            rec.log("arena/target_segments", rr.LineStrips2D.from_fields(colors=colors))
+            self._add("arena/robots", Component.POINT_COLORS, colors)
+            self._add("arena/target_segments", Component.STRIP_COLORS, colors)
         # Trails change only when one gains a vertex. Their ends lag the robots by less than
         # TRAIL_STEP, which is under the hull radius: the gap is hidden beneath the robot.
         if self._trail_logged is not None and np.array_equal(self._trail_len, self._trail_logged):
             return
         self._trail_logged = self._trail_len.copy()
         keep = np.arange(self._trail.shape[1])[None, :] < self._trail_len[:, None]
-        rec.log("arena/trails", line_strips(strips(self._trail[keep], self._trail_len)))
+        self._add("arena/trails", Component.STRIPS, self._trail[keep], self._trail_logged)
 
     def log_discrete_cells(self, assignment: np.ndarray) -> None:
         """Each sensor's robot, as class ids; re-logged only when a sensor changed robot.
@@ -227,10 +246,8 @@ class Recorder:
             assignment, self._assignment_logged
         ):
             return
-        self._assignment_logged = assignment.copy()
-        self.rec.log(
-            "arena/sensors", rr.Points2D.from_fields(class_ids=assignment.astype(np.uint16))
-        )
+        self._assignment_logged = assignment.astype(np.uint16)
+        self._add("arena/sensors", Component.CLASS_IDS, self._assignment_logged)
 
     def log_cells(self, state: TickState) -> None:
         """Exact Voronoi cells clipped to the arena, when a robot moved by CELL_RELOG_DISTANCE.
@@ -249,7 +266,7 @@ class Recorder:
         self._cells_positions = state.positions.copy()
         closed = np.concatenate([np.concatenate([cell, cell[:1]]) for cell in cells])
         lengths = np.array([len(cell) + 1 for cell in cells])
-        self.rec.log("arena/cells", line_strips(strips(closed, lengths)))
+        self._add("arena/cells", Component.STRIPS, closed, lengths)
 
     def log_links(self, positions: np.ndarray, temporary: np.ndarray) -> None:
         """Eternal and temporary links between the robots' current positions.
@@ -261,15 +278,13 @@ class Recorder:
         eternal = self.info.eternal_links
         if not len(eternal) and not len(temporary):
             return
-        self.rec.log(
-            "arena/links/eternal",
-            line_strips(segments(positions[eternal[:, 0]], positions[eternal[:, 1]])),
+        self._add_segments(
+            "arena/links/eternal", positions[eternal[:, 0]], positions[eternal[:, 1]]
         )
         # reshape: an empty list of pairs has shape (0,), not (0, 2).
         temporary = np.asarray(temporary, dtype=np.intp).reshape(-1, 2)
-        self.rec.log(
-            "arena/links/temporary",
-            line_strips(segments(positions[temporary[:, 0]], positions[temporary[:, 1]])),
+        self._add_segments(
+            "arena/links/temporary", positions[temporary[:, 0]], positions[temporary[:, 1]]
         )
 
     def _extend_trails(self, positions: np.ndarray) -> None:
@@ -287,27 +302,9 @@ class Recorder:
     # ----------------------------------------------------------------------------------------
     # Series and closing.
 
-    def flush_points(self) -> None:
-        """Send the buffered positions of robots, sources, centroids and targets in columns.
-
-        Each is one ``send_columns`` call for the buffered frames, where one ``log`` call per
-        frame and entity costs about as much as the whole call: this is most of what makes a
-        recorded run cheap. A frame sent twice (a Ctrl-C between two calls) is the same data at
-        the same time, which the viewer shows once.
-        """
-        frames, self._points = self._points, []
-        if not frames:
-            return
-        indexes = [
-            rr.TimeColumn("tick", sequence=[f[0] for f in frames]),
-            rr.TimeColumn("sim_time", duration=[f[1] for f in frames]),
-        ]
-        for k, path in enumerate(_POINT_PATHS, start=2):
-            arrays: list[np.ndarray] = [f[k] for f in frames]  # type: ignore[misc]
-            batch = rr.Points2D.columns(positions=np.concatenate(arrays)).partition(
-                [len(a) for a in arrays]
-            )
-            self.rec.send_columns(path, indexes=indexes, columns=batch)
+    def flush_frames(self) -> None:
+        """Send the buffered frames' components (positions, strips, colours, class ids)."""
+        self._buffer.send(self.rec)
 
     def flush_series(self) -> None:
         """Send the buffered scalar rows in columns (one send_columns call per series).
@@ -347,7 +344,7 @@ class Recorder:
             are still written.
         """
         try:
-            self.flush_points()
+            self.flush_frames()
             self.flush_series()
             self.rec.flush()
         except (RuntimeError, OSError) as exc:
