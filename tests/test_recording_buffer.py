@@ -5,12 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import pytest
 import rerun as rr
 from rrd_helpers import Recording
 
 from masnet_mj.recording import open_stream
-from masnet_mj.recording.buffer import ColumnBuffer, Component
+from masnet_mj.recording.buffer import ColumnBuffer, Component, time_indexes
 
 FRAMES = 7  # frames per recording, sent in two columns (after frame 3 and at the end)
 
@@ -48,11 +49,13 @@ def _record(path: Path, buffered: bool) -> Recording:
     buffer = ColumnBuffer()
     rng = np.random.default_rng(0)
     for k in range(FRAMES):
-        tick, time = 3 * k, 0.06 * k
+        # 0.29 s * 1e9 is 289999999.99999994: the nanoseconds are rounded as set_time rounds.
+        tick, time = 3 * k, 0.29 * k
+        buffer.frame(tick, time)
         for entity, (archetype, components) in _frame(k, rng).items():
             if buffered:
                 for component, values, lengths in components:
-                    buffer.add(entity, component, tick, time, values, lengths)
+                    buffer.add(entity, component, values, lengths)
             else:
                 rec.set_time("tick", sequence=tick)
                 rec.set_time("sim_time", duration=time)
@@ -88,6 +91,21 @@ def test_buffered_columns_read_back_as_the_logged_rows(
 
 
 def test_buffered_strips_need_their_lengths() -> None:
+    buffer = ColumnBuffer()
+    buffer.frame(0, 0.0)
     with pytest.raises(ValueError) as caught:
-        ColumnBuffer().add("strips", Component.STRIPS, 0, 0.0, np.zeros((2, 2)))
+        buffer.add("strips", Component.STRIPS, np.zeros((2, 2)))
     assert str(caught.value) == "strips need the vertex count of each strip (lengths)"
+
+
+def test_a_row_needs_a_frame() -> None:
+    with pytest.raises(ValueError) as caught:
+        ColumnBuffer().add("points", Component.POSITIONS, np.zeros((2, 2)))
+    assert str(caught.value) == "no frame started: call frame(tick, time) first"
+
+
+def test_time_indexes_round_to_the_nanosecond_as_set_time() -> None:
+    ticks, times = np.array([0, 29]), np.array([0.0, 0.29])
+    tick, sim_time = time_indexes(ticks, times)
+    assert tick.as_arrow_array().to_pylist() == [0, 29]
+    assert sim_time.as_arrow_array().cast(pa.int64()).to_pylist() == [0, 290_000_000]

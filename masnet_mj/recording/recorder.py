@@ -21,7 +21,7 @@ import rerun as rr
 
 from masnet_mj.naming import robot_name
 from masnet_mj.placement import grid_sensors
-from masnet_mj.recording.buffer import ColumnBuffer, Component
+from masnet_mj.recording.buffer import ColumnBuffer, Component, time_indexes
 from masnet_mj.recording.columns import SERIES, Row, columns
 from masnet_mj.recording.static import FIELD_PIXELS, log_static
 from masnet_mj.recording.stream import scenario_document
@@ -121,6 +121,7 @@ class Recorder:
     def log_tick(self, state: TickState) -> None:
         """Buffer one frame of the arena and one row of the series."""
         self._at = (state.tick, state.time)
+        self._buffer.frame(state.tick, state.time)
         positions = state.positions
         if state.field is not None:
             self.log_field(state.field)
@@ -161,7 +162,7 @@ class Recorder:
         self, path: str, component: Component, values: np.ndarray, lengths: np.ndarray | None = None
     ) -> None:
         """Buffer a component of the frame being logged."""
-        self._buffer.add(path, component, *self._at, values, lengths)
+        self._buffer.add(path, component, values, lengths)
 
     def _add_segments(self, path: str, a: np.ndarray, b: np.ndarray) -> None:
         """Buffer two-point strips from a[k] to b[k], each shape (k, 2) [m]."""
@@ -322,10 +323,7 @@ class Recorder:
                 continue
             self.rec.send_columns(
                 path,
-                indexes=[
-                    rr.TimeColumn("tick", sequence=ticks[first:]),
-                    rr.TimeColumn("sim_time", duration=times[first:]),
-                ],
+                indexes=time_indexes(ticks[first:], times[first:]),
                 columns=rr.Scalars.columns(scalars=values[path][first:]),
             )
             self._series_sent[path] = len(self._rows)
