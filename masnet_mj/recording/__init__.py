@@ -4,13 +4,15 @@ The only package that talks to Rerun. :class:`Recorder` is the observer that log
 (:mod:`.recorder`); :func:`open_stream` opens the file or viewer it logs to and
 :func:`blueprint` is the layout stored with it. The modules, one idea each:
 
-    recorder   the observer: logging slots, per-frame logging, trails, buffered series
+    recorder   the observer: logging slots, what each frame logs, trails
+    buffer     each frame's components buffered and sent in columns (send_columns)
+    columns    the scalar series as columns (log10, workload spread)
     static     what is logged once: the run's geometry and the styling table
     styles     colours, the heat map's colour map, radii, draw orders
-    arrow      per-frame component batches built straight from numpy
+    arrow      line strips built straight from numpy as one Arrow array
     blueprint  the default layout
     stream     the recording stream and the scenario document
-    labels     robot and source labels
+    readback   a recording read back (for videos)
 
 The timelines and entity paths, what each entity holds and when it is logged:
 ``docs/recording.md``.
