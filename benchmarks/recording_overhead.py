@@ -138,6 +138,11 @@ def main(argv: list[str] | None = None) -> int:
         "median_s_unrecorded": round(median_plain, 3),
         "median_s_recorded": round(median_recorded, 3),
         "ratio": round(median_recorded / median_plain, 3),
+        # Each recorded run against the unrecorded run just before it: a slow spell of a
+        # shared machine hits both of a pair alike.
+        "median_pairwise_ratio": round(
+            statistics.median(r[0] / u[0] for u, r in zip(plain, recorded, strict=True)), 3
+        ),
         "target_ratio": 1.2,
         "cpu_ratio": round(cpu_recorded / cpu_plain, 3),
         "median_s_inside_recorder": round(statistics.median(i for _, _, i in recorded), 3),
