@@ -157,3 +157,25 @@ def test_lazy_cells_are_built_on_first_read_only() -> None:
     assert "cells" in vars(diagram)
     assert first is diagram.cells[0]
     assert all(a is b for a, b in zip(cells, diagram.cells, strict=True))
+
+
+def test_cells_of_a_consensus_run_are_the_reference_cells_at_every_tick() -> None:
+    # The consensus policy hands its diagram's cells on (LazyCells): what observers read as
+    # TickState.cells must be bounded_voronoi's of the tick's positions, to the bit.
+    from pathlib import Path
+
+    from masnet_mj.scenario import load_scenario
+    from masnet_mj.simulation import Simulation
+    from masnet_mj.tick import TickState
+    from masnet_mj.voronoi import LazyCells
+
+    path = Path(__file__).resolve().parent.parent / "scenarios" / "paper-dynamic-consensus.toml"
+    scenario = load_scenario(path, ["sensors.grid=[30, 30]"], duration=1.0)
+    states: list[TickState] = []
+    Simulation(scenario).run(observers=[states.append])
+    assert len(states) == 51 and isinstance(states[0].policy_cells, LazyCells)
+    for state in states:
+        reference = bounded_voronoi(state.positions, state.arena_size).cells
+        assert state.cells is not None and len(state.cells) == len(reference)
+        for a, e in zip(state.cells, reference, strict=True):
+            np.testing.assert_array_equal(a, e)
