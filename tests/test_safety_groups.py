@@ -6,7 +6,7 @@ from __future__ import annotations
 from itertools import combinations
 from typing import Any
 
-import mink
+import mujoco
 import numpy as np
 import pytest
 from safety_cases import SCENARIOS, SEED, mink_scenario, mink_world
@@ -14,7 +14,7 @@ from test_safety_closed_form import random_layout
 
 from masnet_mj import safety
 from masnet_mj.naming import robot_prefix
-from masnet_mj.safety import MinkSafety
+from masnet_mj.safety import MinkSafety, group_qp
 from masnet_mj.safety.groups import members_by_group, merge_groups, pairs_within
 from masnet_mj.scenario import load_scenario
 from masnet_mj.simulation import Simulation
@@ -44,9 +44,15 @@ def test_merging_joins_groups_transitively() -> None:
 # The grouped layer is the whole-scene QP.
 
 
-def layers(positions: np.ndarray) -> tuple[MinkSafety, MinkSafety]:
-    """The grouped layer and the whole-scene QP (no fast path) over robots at ``positions``."""
+def layers(
+    positions: np.ndarray, hull_radius: list[float] | None = None
+) -> tuple[MinkSafety, MinkSafety]:
+    """The grouped layer and the whole-scene QP (no fast path) over robots at ``positions``
+    (with models/robot.xml's hulls, or spheres of these radii [m])."""
     world = mink_world(mink_scenario(positions.tolist()))
+    if hull_radius is not None:
+        world.model.geom_size[world.hull_geom_ids, 0] = hull_radius
+        world.model.geom_rbound[world.hull_geom_ids] = hull_radius
     n = len(positions)
     built = [
         MinkSafety(
@@ -141,10 +147,10 @@ def test_a_failed_group_holds_only_its_robots(monkeypatch: pytest.MonkeyPatch) -
     p = np.array([[0.40, 0.5], [0.46, 0.5], [0.85, 0.85]])
     grouped, _ = layers(p)
 
-    def fail(*args: Any, **kwargs: Any) -> np.ndarray:
-        raise mink.NoSolutionFound("daqp")
+    def fail(H: np.ndarray, *args: Any, **kwargs: Any) -> tuple[np.ndarray, float, int, dict]:
+        return np.zeros(len(H)), 0.0, -1, {}  # daqp's "infeasible"
 
-    monkeypatch.setattr(mink, "solve_ik", fail)
+    monkeypatch.setattr(group_qp.daqp, "solve", fail)
     targets = np.array([[0.46, 0.5], [0.40, 0.5], [0.86, 0.84]])
     ref = grouped.filter(p, np.zeros_like(p), targets, np.ones(3))
     assert ref.failed
@@ -154,9 +160,19 @@ def test_a_failed_group_holds_only_its_robots(monkeypatch: pytest.MonkeyPatch) -
     assert grouped.group_solves == 1
 
 
-def test_a_scene_of_other_robots_is_not_grouped() -> None:
+def test_other_sphere_hulls_are_grouped_and_give_the_whole_scenes_references() -> None:
+    p = np.array([[0.40, 0.5], [0.47, 0.5], [0.52, 0.56], [0.85, 0.85]])
+    grouped, whole = layers(p, hull_radius=[0.03, 0.02, 0.025, 0.03])
+    targets = p[[2, 0, 1, 3]] + 0.01
+    a = grouped.filter(p, np.zeros_like(p), targets, np.ones(4))
+    b = whole.filter(p, np.zeros_like(p), targets, np.ones(4))
+    assert grouped.group_solves > 0
+    np.testing.assert_allclose(a.velocities, b.velocities, rtol=0.0, atol=1e-6)
+
+
+def test_a_scene_without_the_closed_form_is_not_grouped() -> None:
     world = mink_world(mink_scenario([[0.3, 0.3], [0.6, 0.6]]))
-    world.model.geom_size[world.hull_geom_ids, 0] = 0.03  # not models/robot.xml's hull
+    world.model.geom_type[world.hull_geom_ids] = mujoco.mjtGeom.mjGEOM_BOX  # not spheres
     layer = safety.MinkSafety(
         world.model,
         world.qpos_adr,

@@ -79,6 +79,9 @@ class SeparableStep:
         tuning: Tuning,
     ) -> None:
         self.site_offset = site_offset
+        self.weight = weight
+        self.lower = lower
+        self.upper = upper
         self.task_scale = weight / (weight + DAMPING)
         self.step_limit = step_limit
         self.configuration_gain = tuning.configuration_gain

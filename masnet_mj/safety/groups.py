@@ -70,3 +70,20 @@ def members_by_group(labels: np.ndarray, groups: np.ndarray) -> list[np.ndarray]
     start = np.searchsorted(sorted_labels, groups, side="left")
     stop = np.searchsorted(sorted_labels, groups, side="right")
     return [order[i:j] for i, j in zip(start, stop, strict=True)]
+
+
+def pairs_by_group(labels: np.ndarray, pairs: np.ndarray, groups: np.ndarray) -> list[np.ndarray]:
+    """The pairs inside each of ``groups`` (both robots in it), in their order in ``pairs``.
+
+    Args:
+        labels: Group label per robot. Shape (n,) int.
+        pairs: Robot index pairs. Shape (m, 2) int.
+        groups: The labels asked for. Shape (g,) int.
+    """
+    label = labels[pairs[:, 0]]
+    inside = np.flatnonzero(label == labels[pairs[:, 1]])
+    order = inside[np.argsort(label[inside], kind="stable")]
+    sorted_labels = label[order]
+    start = np.searchsorted(sorted_labels, groups, side="left")
+    stop = np.searchsorted(sorted_labels, groups, side="right")
+    return [pairs[order[i:j]] for i, j in zip(start, stop, strict=True)]

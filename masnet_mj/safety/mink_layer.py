@@ -17,9 +17,10 @@ import qpsolvers
 
 from masnet_mj.exceptions import MasnetError
 from masnet_mj.safety.base import Reference, ReferenceFilter, hold
-from masnet_mj.safety.closed_form import SeparableStep
-from masnet_mj.safety.groups import members_by_group, merge_groups, pairs_within
-from masnet_mj.safety.ik_problem import SOLVER, GroupProblems, IkProblem
+from masnet_mj.safety.closed_form import DAMPING, SeparableStep
+from masnet_mj.safety.group_qp import GroupQp, GroupQpError
+from masnet_mj.safety.groups import members_by_group, merge_groups, pairs_by_group, pairs_within
+from masnet_mj.safety.ik_problem import SOLVER, IkProblem
 from masnet_mj.safety.tuning import derive_tuning
 
 #: What a failed solve raises: mink's and the solver's errors, and numpy's on a bad problem.
@@ -122,9 +123,16 @@ class MinkSafety(ReferenceFilter):
             tuning=self.tuning,
         )
         self._hull_radius = model.geom_size[np.asarray(hull_geoms, dtype=int), 0].copy()
-        self._groups = self._group_problems(model) if self._separable is not None else None
+        # The largest centre distance of a pair in range [m].
+        self._reach = float(
+            2 * self._hull_radius.max() + self.tuning.detection_distance + SeparableStep.RANGE_SLACK
+        )
+        self._group_qp = self._make_group_qp()
+        # The pairs whose rows the last grouped tick's solution meets with equality (or
+        # fails); the next tick starts from their groups. Shape (m, 2) int.
+        self._tight_pairs = np.zeros((0, 2), dtype=np.intp)
         #: Whether :meth:`filter` solves per group (possible only where the closed form is).
-        self.grouped = grouped and self._groups is not None
+        self.grouped = grouped and self._group_qp is not None
         #: Ticks solved by the closed form alone, and ticks that needed mink's QP (whole scene,
         #: or at least one group), since construction; group QPs solved, and the largest group.
         self.fast_solves = 0
@@ -225,25 +233,35 @@ class MinkSafety(ReferenceFilter):
         pairs = pairs_within(positions, self._reach)
         first, second = pairs[:, 0], pairs[:, 1]
         radius_sum = self._hull_radius[first] + self._hull_radius[second]
-        labels = np.arange(n)
+        # Start from the groups of last tick's tight rows, which are nearly this tick's.
+        labels = merge_groups(np.arange(n), self._tight_pairs)
         held = np.zeros(n, dtype=bool)
-        # A robot whose closed form cannot be trusted is solved by mink, which reports why.
-        pending = np.flatnonzero(~trusted)
+        # A robot whose closed form cannot be trusted is solved by the QP, which reports why;
+        # robots of a seeded group are solved together.
+        pending = np.flatnonzero(~trusted | (np.bincount(labels, minlength=n)[labels] > 1))
         solves = self.group_solves
         while True:
-            cross = np.flatnonzero(labels[first] != labels[second])
-            binds = separable.binding(
-                positions, step, first[cross], second[cross], radius_sum[cross]
-            )
-            joined = pairs[cross[binds]]
-            if not len(joined) and not len(pending):
-                break
+            # Pending groups are solved before any row between groups is checked.
+            joined = pairs[:0]
+            if not len(pending):
+                cross = np.flatnonzero(labels[first] != labels[second])
+                binds = separable.binding(
+                    positions, step, first[cross], second[cross], radius_sum[cross]
+                )
+                joined = pairs[cross[binds]]
+                if not len(joined):
+                    break
             labels = merge_groups(labels, joined)
             groups = np.unique(labels[np.concatenate([joined.ravel(), pending])])
             pending = pending[:0]
-            for members in members_by_group(labels, groups):
-                v[members], held[members] = self._solve_group(members, positions, targets, alpha)
+            for members, inside in zip(
+                members_by_group(labels, groups), pairs_by_group(labels, pairs, groups), strict=True
+            ):
+                v[members], held[members] = self._solve_group(
+                    members, inside, positions, targets, alpha
+                )
                 step[members] = np.where(held[members, None], 0.0, v[members] * self.dt)
+        self._tight_pairs = pairs[separable.binding(positions, step, first, second, radius_sum)]
         if solves == self.group_solves:
             self.fast_solves += 1
         else:
@@ -251,41 +269,40 @@ class MinkSafety(ReferenceFilter):
         return v, held
 
     def _solve_group(
-        self, members: np.ndarray, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
+        self,
+        members: np.ndarray,
+        pairs: np.ndarray,
+        positions: np.ndarray,
+        targets: np.ndarray,
+        alpha: np.ndarray,
     ) -> tuple[np.ndarray, bool]:
         """One group's velocity, shape (k, 2) [m/s] (zero if failed), and whether it failed."""
-        assert self._groups is not None
+        assert self._group_qp is not None
         self.group_solves += 1
         self.largest_group = max(self.largest_group, len(members))
         try:
-            v = self._groups.solve(members, positions, targets, alpha)
-        except SOLVE_ERRORS:
+            v = self._group_qp.solve(members, pairs, positions, targets, alpha)
+        except (GroupQpError, ValueError, np.linalg.LinAlgError):
             return np.zeros((len(members), 2)), True
         if not np.all(np.isfinite(v)):
             return np.zeros((len(members), 2)), True
         return v, False
 
-    def _group_problems(self, model: mujoco.MjModel) -> GroupProblems | None:
-        """Problems per group, if the robots are copies of models/robot.xml (one hull radius,
-        the centre site at the joints' position); else None."""
-        sub_model = GroupProblems(np.zeros((0, 2)), np.zeros((0, 2)), self.tuning).problem(1)
-        sub_model_hull = sub_model.configuration.model.geom("robot_00/hull")
+    def _make_group_qp(self) -> GroupQp | None:
+        """The QP of any group, from the closed form's arrays (which are mink's); None where
+        the closed form does not apply."""
         separable = self._separable
-        assert separable is not None
-        if not (
-            np.all(self._hull_radius == sub_model_hull.size[0])
-            and np.all(separable.site_offset == 0.0)
-        ):
+        if separable is None:
             return None
-        configuration_limit = self.scene.built_limits[0]
-        # The largest centre distance of a pair in range [m].
-        self._reach = float(
-            2 * self._hull_radius.max() + self.tuning.detection_distance + SeparableStep.RANGE_SLACK
-        )
-        return GroupProblems(
-            configuration_limit.lower[self.qpos_adr],
-            configuration_limit.upper[self.qpos_adr],
-            self.tuning,
+        return GroupQp(
+            weight=separable.weight,
+            damping=DAMPING,
+            site_offset=separable.site_offset,
+            lower=separable.lower,
+            upper=separable.upper,
+            step_limit=separable.step_limit,
+            hull_radius=self._hull_radius,
+            tuning=self.tuning,
         )
 
 

@@ -1,0 +1,152 @@
+"""mink's differential-IK QP over one group of slide-joint robots, built in numpy and handed to
+daqp directly.
+
+The same QP as :class:`~masnet_mj.safety.ik_problem.IkProblem` over a scene of just the group's
+robots (tests/test_group_qp.py compares the two on random groups), without mink's per-task and
+per-pair Python set-up: for robots on two slide joints each, mink 1.3 builds
+
+    min_dq  dq^T H dq / 2 + c^T dq,   H = diag(w + damping),   c = -w alpha (target - site),
+    s.t.    max(-v_max dt, -g_c (q - lower)) <= dq <= min(v_max dt, g_c (upper - q)),
+            n_ab . (dq_a - dq_b) <= g_p max(gap_ab - min_distance, 0) / dt   per pair in range,
+
+over the displacement dq = v dt: FrameTask weights w = cost^2 on each robot's own two dofs
+(the centre site's translation Jacobian is the identity there), solve_ik's Levenberg-Marquardt
+``damping`` on the diagonal, VelocityLimit and ConfigurationLimit (gain g_c) as bounds, and one
+CollisionAvoidanceLimit row (gain g_p) per pair of sphere hulls whose gap is below the detection
+distance, n_ab the unit vector from hull a's centre to hull b's (the sign mink gives both the
+separated and the overlapping case). mink writes the two box limits as four general rows; daqp
+takes them here as simple bounds, which is the same feasible set. The optimum is unique (H is
+positive definite), so the two formulations give the same dq up to rounding.
+
+Plain numpy and daqp: neither mujoco nor mink is imported here.
+"""
+
+from __future__ import annotations
+
+from ctypes import c_int
+
+import daqp
+import numpy as np
+
+from masnet_mj.exceptions import MasnetError
+from masnet_mj.safety.tuning import Tuning
+
+#: daqp's "no bound" for the collision rows' lower side (what qpsolvers passes too).
+NO_LOWER_BOUND = -1e30
+
+
+class GroupQpError(MasnetError):
+    """A group's QP has no solution (daqp's exit flag, an empty box, a non-finite input)."""
+
+
+class GroupQp:
+    """The QP of any group of the scene's robots.
+
+    Args:
+        weight: FrameTask weight w = cost^2 per slide joint. Shape (n, 2).
+        damping: solve_ik's Levenberg-Marquardt damping on every dof.
+        site_offset: Centre site minus slide-joint position per robot. Shape (n, 2) [m].
+        lower: Lower end of each slide joint's range. Shape (n, 2) [m].
+        upper: Upper end of each slide joint's range. Shape (n, 2) [m].
+        step_limit: VelocityLimit's bound on |dq| per slide joint, v_max dt. Shape (n, 2) [m].
+        hull_radius: Each robot's sphere hull radius. Shape (n,) [m].
+        tuning: dt, min_distance, configuration_gain, collision_gain and detection_distance
+            are read here.
+    """
+
+    def __init__(
+        self,
+        *,
+        weight: np.ndarray,
+        damping: float,
+        site_offset: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        step_limit: np.ndarray,
+        hull_radius: np.ndarray,
+        tuning: Tuning,
+    ) -> None:
+        self.weight = np.asarray(weight, dtype=float)
+        self.hessian_diagonal = self.weight + damping
+        self.site_offset = np.asarray(site_offset, dtype=float)
+        self.lower = np.asarray(lower, dtype=float)
+        self.upper = np.asarray(upper, dtype=float)
+        self.step_limit = np.asarray(step_limit, dtype=float)
+        self.hull_radius = np.asarray(hull_radius, dtype=float)
+        self.configuration_gain = tuning.configuration_gain
+        self.row_scale = tuning.collision_gain / tuning.dt
+        self.min_distance = tuning.min_distance
+        self.detection_distance = tuning.detection_distance
+        self.dt = tuning.dt
+
+    def solve(
+        self,
+        members: np.ndarray,
+        pairs: np.ndarray,
+        positions: np.ndarray,
+        targets: np.ndarray,
+        alpha: np.ndarray,
+    ) -> np.ndarray:
+        """The group's velocity, solved apart from the other robots. Shape (k, 2) [m/s].
+
+        Args:
+            members: The group's robot indices, sorted. Shape (k,) int.
+            pairs: Robot index pairs (i < j) of the group that may be in range; pairs whose
+                gap is not below the detection distance get no row. Shape (m, 2) int.
+            positions: Every robot's position (slide-joint qpos). Shape (n, 2) [m].
+            targets: Every robot's target. Shape (n, 2) [m].
+            alpha: Every robot's task gain. Shape (n,).
+
+        Raises:
+            GroupQpError: If the QP has no solution.
+        """
+        p = positions[members]
+        error = targets[members] - p - self.site_offset[members]
+        cost = -(self.weight[members] * alpha[members, None] * error).ravel()
+        gain = self.configuration_gain
+        lo = np.maximum(-self.step_limit[members], -(gain * (p - self.lower[members]))).ravel()
+        hi = np.minimum(self.step_limit[members], gain * (self.upper[members] - p)).ravel()
+        # A robot beyond its joint range has an empty box: mink's QP is infeasible then.
+        if not (np.isfinite(cost).all() and np.isfinite(positions[pairs]).all()) or np.any(lo > hi):
+            raise GroupQpError(f"the QP of a group of {len(members)} robots has no solution")
+        rows, bound = self._collision_rows(members, pairs, positions)
+        nv = 2 * len(members)
+        hessian = np.zeros((nv, nv))
+        hessian.flat[:: nv + 1] = self.hessian_diagonal[members].ravel()
+        x, _, exitflag, _ = daqp.solve(
+            hessian,
+            cost,
+            rows,
+            np.concatenate([hi, bound]),
+            np.concatenate([lo, np.full(len(bound), NO_LOWER_BOUND)]),
+            np.zeros(nv + len(bound), dtype=c_int),
+        )
+        if exitflag <= 0:
+            raise GroupQpError(f"daqp found no solution for a group of {len(members)} robots")
+        return np.asarray(x).reshape(-1, 2) / self.dt
+
+    def _collision_rows(
+        self, members: np.ndarray, pairs: np.ndarray, positions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """CollisionAvoidanceLimit's rows over the group's dofs, shape (r, 2k), and bounds,
+        shape (r,) [m of dq], for the pairs whose gap is below the detection distance."""
+        first, second = pairs[:, 0], pairs[:, 1]
+        offset = positions[second] - positions[first]
+        centre_distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
+        gap = centre_distance - self.hull_radius[first] - self.hull_radius[second]
+        near = np.flatnonzero(gap < self.detection_distance)
+        gap, centre_distance, offset = gap[near], centre_distance[near], offset[near]
+        # Coincident centres: mju_normalize3 turns the zero normal into (1, 0, 0).
+        normal = np.where(
+            centre_distance[:, None] > 0.0,
+            offset / np.where(centre_distance > 0.0, centre_distance, 1.0)[:, None],
+            np.array([1.0, 0.0]),
+        )
+        slot = np.searchsorted(members, pairs[near])
+        rows = np.zeros((len(near), 2 * len(members)))
+        index = np.arange(len(near))[:, None]
+        rows[index, 2 * slot[:, :1] + [0, 1]] = normal
+        rows[index, 2 * slot[:, 1:] + [0, 1]] = -normal
+        # gain (gap - min_distance) / dt beyond min_distance, 0 within it.
+        bound = np.where(gap > self.min_distance, self.row_scale * (gap - self.min_distance), 0.0)
+        return rows, bound
