@@ -113,6 +113,7 @@ def time_safety(n: int, ticks: int, whole: bool, layout: str) -> dict[str, float
         "grouped_median_ms": float(np.median(ms)),
         "grouped_p90_ms": float(np.percentile(ms, 90)),
         "grouped_max_ms": float(ms.max()),
+        "grouped_first_tick_ms": float(ms[0]),
         "ticks_with_a_group_qp": grouped.qp_solves,
         "group_qps": grouped.group_solves,
         "largest_group": grouped.largest_group,
@@ -145,7 +146,7 @@ def main() -> None:
     parser.add_argument("--counts", type=int, nargs="+", default=[12, 50, 100, 300, 1000])
     parser.add_argument("--ticks", type=int, default=150, help="control ticks per run")
     parser.add_argument("--whole-max", type=int, default=100, help="largest n for the whole QP")
-    parser.add_argument("--packed-max", type=int, default=100, help="largest n started packed")
+    parser.add_argument("--packed-max", type=int, default=1000, help="largest n started packed")
     parser.add_argument("--points", type=int, nargs="+", default=[100, 1000, 10000])
     parser.add_argument("--repeats", type=int, default=7, help="Voronoi timings per size")
     args = parser.parse_args()

@@ -7,9 +7,11 @@ references collision-free, inside the arena and speed-limited.
 
 Modules: :mod:`~masnet_mj.safety.base` (the reference, the base, the two solver-free
 references), :mod:`~masnet_mj.safety.tuning` (the gains, derived from the PD law),
-:mod:`~masnet_mj.safety.mink_layer` (the mink layer) and :mod:`~masnet_mj.safety.closed_form`
-(its fast path). The package is the only part of masnet-mj that imports mink. The why and the
-measured figures are in docs/safety.md.
+:mod:`~masnet_mj.safety.mink_layer` (the mink layer), :mod:`~masnet_mj.safety.closed_form`
+(its fast path), :mod:`~masnet_mj.safety.groups` and :mod:`~masnet_mj.safety.group_qp` (its
+grouped path: groups of interacting robots, and their QPs in numpy for daqp). The package is
+the only part of masnet-mj that imports mink. The why and the measured figures are in
+docs/safety.md and docs/swarm.md.
 """
 
 from masnet_mj.safety.base import PassThrough, Reference, ReferenceFilter, hold

@@ -2,8 +2,9 @@
 collision limits, solved for one control period.
 
 The whole-scene QP of :class:`~masnet_mj.safety.mink_layer.MinkSafety` is one
-:class:`IkProblem` over the scene's model; each group of robots solved apart is one over a
-scene of that many robots (:class:`GroupProblems`), with the same tasks and limits.
+:class:`IkProblem` over the scene's model. :class:`GroupProblems` is mink's QP of a group of
+robots solved apart, over a scene of that many robots: the reference that the grouped path's
+numpy QP (:class:`~masnet_mj.safety.group_qp.GroupQp`) is tested against.
 """
 
 from __future__ import annotations

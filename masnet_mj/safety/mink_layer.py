@@ -2,7 +2,7 @@
 inside the arena and speed-limited.
 
 With :mod:`masnet_mj.safety.closed_form` and :mod:`masnet_mj.safety.ik_problem`, the only
-modules that import mink.
+modules that import mink (the grouped path's QPs, :mod:`masnet_mj.safety.group_qp`, do not).
 """
 
 from __future__ import annotations
@@ -47,12 +47,18 @@ class MinkSafety(ReferenceFilter):
       and the QP is skipped. On any solver failure every robot holds its position.
     - Grouped (``grouped=True``): every robot first takes its own closed-form step; robots
       joined by a collision row that this does not meet are merged into groups, and each group
-      is solved by mink with the same tasks and limits over a scene of just its robots, until
-      no row between two groups binds (:mod:`~masnet_mj.safety.groups` says why that is the
-      whole-scene QP's optimum). Only pairs within reach (a cKDTree query) are looked at, so
-      the cost grows with the robots and the groups, not with their square. A solver failure
-      holds only the robots of the group that failed (its neighbours are then checked against
-      a robot at rest, and join the group, held too, if a row with it binds).
+      is solved apart, with the same tasks and limits, until no row between two groups binds
+      (:mod:`~masnet_mj.safety.groups` says why that is the whole-scene QP's optimum). A group's
+      QP is mink's over a scene of just its robots, built in numpy from the closed form's arrays
+      (which are read from mink's tasks and limits) and handed to daqp directly
+      (:class:`~masnet_mj.safety.group_qp.GroupQp`). Since any partition is a valid start, a
+      tick starts from the groups of the last tick's tight rows, solved before any row between
+      groups is checked: that keeps groups near the size of the optimum's active components
+      (a packed start would otherwise merge every robot into one group). Only pairs within
+      reach (a cKDTree query) are looked at, so the cost grows with the robots and the groups,
+      not with their square. A solver failure holds only the robots of the group that failed
+      (its neighbours are then checked against a robot at rest, and join the group, held too,
+      if a row with it binds).
 
     The limits' gains are derived from the PD law that tracks the reference, so that the layer
     needs no further keys: see :func:`~masnet_mj.safety.tuning.derive_tuning`.
