@@ -23,8 +23,6 @@ Plain numpy and daqp: neither mujoco nor mink is imported here.
 
 from __future__ import annotations
 
-from ctypes import c_int
-
 import daqp
 import numpy as np
 
@@ -72,6 +70,7 @@ class GroupQp:
         self.lower = np.asarray(lower, dtype=float)
         self.upper = np.asarray(upper, dtype=float)
         self.step_limit = np.asarray(step_limit, dtype=float)
+        self.lowest_step = -self.step_limit
         self.hull_radius = np.asarray(hull_radius, dtype=float)
         self.configuration_gain = tuning.configuration_gain
         self.row_scale = tuning.collision_gain / tuning.dt
@@ -101,25 +100,26 @@ class GroupQp:
             GroupQpError: If the QP has no solution.
         """
         p = positions[members]
-        error = targets[members] - p - self.site_offset[members]
-        cost = -(self.weight[members] * alpha[members, None] * error).ravel()
+        # -w alpha (target - site), site = p + offset; finite iff the inputs are (alpha > 0).
+        cost = (
+            self.weight[members]
+            * alpha[members, None]
+            * (p + self.site_offset[members] - targets[members])
+        ).ravel()
         gain = self.configuration_gain
-        lo = np.maximum(-self.step_limit[members], -(gain * (p - self.lower[members]))).ravel()
+        lo = np.maximum(self.lowest_step[members], gain * (self.lower[members] - p)).ravel()
         hi = np.minimum(self.step_limit[members], gain * (self.upper[members] - p)).ravel()
         # A robot beyond its joint range has an empty box: mink's QP is infeasible then.
-        if not (np.isfinite(cost).all() and np.isfinite(positions[pairs]).all()) or np.any(lo > hi):
+        if not np.isfinite(cost).all() or (lo > hi).any():
             raise GroupQpError(f"the QP of a group of {len(members)} robots has no solution")
         rows, bound = self._collision_rows(members, pairs, positions)
-        nv = 2 * len(members)
-        hessian = np.zeros((nv, nv))
-        hessian.flat[:: nv + 1] = self.hessian_diagonal[members].ravel()
         x, _, exitflag, _ = daqp.solve(
-            hessian,
+            np.diag(self.hessian_diagonal[members].ravel()),
             cost,
             rows,
             np.concatenate([hi, bound]),
             np.concatenate([lo, np.full(len(bound), NO_LOWER_BOUND)]),
-            np.zeros(nv + len(bound), dtype=c_int),
+            np.zeros(len(cost) + len(bound), dtype=np.intc),
         )
         if exitflag <= 0:
             raise GroupQpError(f"daqp found no solution for a group of {len(members)} robots")
@@ -134,19 +134,20 @@ class GroupQp:
         offset = positions[second] - positions[first]
         centre_distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
         gap = centre_distance - self.hull_radius[first] - self.hull_radius[second]
-        near = np.flatnonzero(gap < self.detection_distance)
-        gap, centre_distance, offset = gap[near], centre_distance[near], offset[near]
-        # Coincident centres: mju_normalize3 turns the zero normal into (1, 0, 0).
-        normal = np.where(
-            centre_distance[:, None] > 0.0,
-            offset / np.where(centre_distance > 0.0, centre_distance, 1.0)[:, None],
-            np.array([1.0, 0.0]),
-        )
-        slot = np.searchsorted(members, pairs[near])
-        rows = np.zeros((len(near), 2 * len(members)))
-        index = np.arange(len(near))[:, None]
-        rows[index, 2 * slot[:, :1] + [0, 1]] = normal
-        rows[index, 2 * slot[:, 1:] + [0, 1]] = -normal
+        near = gap < self.detection_distance
+        if not near.all():
+            gap, centre_distance, offset = gap[near], centre_distance[near], offset[near]
+            pairs = pairs[near]
+        if centre_distance.all():
+            normal = offset / centre_distance[:, None]
+        else:  # coincident centres: mju_normalize3 turns the zero normal into (1, 0, 0)
+            normal = offset / np.where(centre_distance > 0.0, centre_distance, 1.0)[:, None]
+            normal[centre_distance == 0.0] = [1.0, 0.0]
+        # Row r: +normal on the first robot's two dofs, -normal on the second's.
+        slot = 2 * np.searchsorted(members, pairs)
+        columns = slot[:, [0, 0, 1, 1]] + np.array([0, 1, 0, 1])
+        rows = np.zeros((len(pairs), 2 * len(members)))
+        rows[np.arange(len(pairs))[:, None], columns] = np.hstack([normal, -normal])
         # gain (gap - min_distance) / dt beyond min_distance, 0 within it.
         bound = np.where(gap > self.min_distance, self.row_scale * (gap - self.min_distance), 0.0)
         return rows, bound
