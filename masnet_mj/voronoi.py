@@ -13,7 +13,11 @@ near-degenerate configurations (tests/test_voronoi.py).
 :class:`VoronoiDiagram` is one qhull diagram read both ways: its neighbour pairs are
 :func:`voronoi_neighbours`'s and its cells, built on first access, :func:`bounded_voronoi`'s, to
 the bit. The consensus policy needs the pairs every tick and a recording the cells on some
-ticks: one diagram per tick serves both.
+ticks: one diagram per tick serves both. Above ``SUBSET_MIRROR_ABOVE`` generators the pairs
+come from a diagram with only the reflections that can close a cell (about 1.2n points instead
+of 5n; 4x faster at 1000), equal to the full mirror's in exact arithmetic; near-degenerate
+diagrams, where qhull's rounding depends on the point set, fall back to the full mirror (about
+1 % of uniform random layouts of 1000), and the cells are always the full mirror's.
 """
 
 from __future__ import annotations
@@ -23,11 +27,19 @@ from functools import cached_property
 from typing import NamedTuple, overload
 
 import numpy as np
-from scipy.spatial import QhullError, Voronoi
+from scipy.spatial import QhullError, Voronoi, cKDTree
 
 # Ridges shorter than this [m] are a shared corner, not a shared boundary (four co-circular
 # generators), and do not make two cells neighbours.
 _MIN_RIDGE = 1e-9
+
+#: Above this many generators the neighbours come from a diagram with only the reflections
+#: that can bound a cell (see :func:`_wall_mirrored`): about 1.2n points instead of 5n.
+SUBSET_MIRROR_ABOVE = 50
+#: A diagram with a ridge shorter than this [m] next to an original generator, or a vertex
+#: shared by more than three ridges, is near-degenerate: there qhull's merging of facets
+#: depends on the whole point set, so the neighbours are read from the full mirror instead.
+_DEGENERATE_RIDGE = 1e-6
 
 
 class BoundedVoronoi(NamedTuple):
@@ -56,11 +68,7 @@ def bounded_voronoi(points: np.ndarray, size: float = 1.0) -> BoundedVoronoi:
     n = len(points)
     if n == 1:
         return BoundedVoronoi(cells=[_square(size)], neighbours=np.zeros((0, 2), dtype=np.intp))
-    mirrored = _mirrored(points, size)
-    try:
-        vor = Voronoi(mirrored)
-    except QhullError as exc:
-        raise ValueError(f"Voronoi diagram failed (coincident generators?): {exc}") from None
+    vor = _qhull(_mirrored(points, size))
     cells = _cells(vor, n, size)
     ridges = vor.ridge_points
     inside = np.flatnonzero((ridges[:, 0] < n) & (ridges[:, 1] < n))
@@ -104,38 +112,35 @@ class VoronoiDiagram:
     """
 
     def __init__(self, points: np.ndarray, size: float = 1.0) -> None:
-        points = np.asarray(points, dtype=float)
+        self._points = points = np.asarray(points, dtype=float)
         self.n, self.size = len(points), size
-        self._vor: Voronoi | None = None
+        self._full: Voronoi | None = None
+        self._subset: Voronoi | None = None
         if self.n < 2:  # one cell is the whole square; no diagram to build
             return
-        try:
-            self._vor = Voronoi(_mirrored(points, size))
-        except QhullError as exc:
-            raise ValueError(f"Voronoi diagram failed (coincident generators?): {exc}") from None
+        if self.n > SUBSET_MIRROR_ABOVE:
+            subset = _qhull(_wall_mirrored(points, size))
+            if not _near_degenerate(subset, self.n):
+                self._subset = subset
+        if self._subset is None:
+            self._full = _qhull(_mirrored(points, size))
 
     @cached_property
     def neighbours(self) -> np.ndarray:
         """Pairs (i < j) of cells that share a boundary segment, sorted. Shape (p, 2) int."""
-        vor, n = self._vor, self.n
+        vor = self._subset if self._subset is not None else self._full
         if vor is None:
             return np.zeros((0, 2), dtype=np.intp)
-        ridges = vor.ridge_points
-        inside = (ridges[:, 0] < n) & (ridges[:, 1] < n)
-        # In 2-D every ridge has two vertex ids (-1 for a vertex at infinity); ridges between
-        # two original generators are bounded, since the mirror images surround them.
-        ends = np.asarray(vor.ridge_vertices, dtype=np.intp).reshape(-1, 2)[inside]
-        length = np.linalg.norm(vor.vertices[ends[:, 0]] - vor.vertices[ends[:, 1]], axis=1)
-        pairs = np.sort(ridges[inside][length > _MIN_RIDGE], axis=1)
-        order = np.lexsort((pairs[:, 1], pairs[:, 0]))
-        return pairs[order].astype(np.intp)
+        return _neighbours(vor, self.n)
 
     @cached_property
     def cells(self) -> list[np.ndarray]:
         """The cells clipped to the square, counter-clockwise; :func:`bounded_voronoi`'s."""
-        if self._vor is None:
+        if self.n < 2:
             return [_square(self.size)] if self.n else []
-        return _cells(self._vor, self.n, self.size)
+        if self._full is None:  # only the subset was built: the cells are the full mirror's
+            self._full = _qhull(_mirrored(self._points, self.size))
+        return _cells(self._full, self.n, self.size)
 
     def lazy_cells(self) -> LazyCells:
         """The cells as a sequence that builds them on first access (see :class:`LazyCells`)."""
@@ -163,6 +168,73 @@ class LazyCells(Sequence[np.ndarray]):
 
     def __iter__(self) -> Iterator[np.ndarray]:
         return iter(self._diagram.cells)
+
+
+def _qhull(points: np.ndarray) -> Voronoi:
+    try:
+        return Voronoi(points)
+    except QhullError as exc:
+        raise ValueError(f"Voronoi diagram failed (coincident generators?): {exc}") from None
+
+
+def _neighbours(vor: Voronoi, n: int) -> np.ndarray:
+    """Pairs (i < j) of the first ``n`` generators whose ridge is longer than _MIN_RIDGE."""
+    ridges = vor.ridge_points
+    inside = (ridges[:, 0] < n) & (ridges[:, 1] < n)
+    # In 2-D every ridge has two vertex ids (-1 for a vertex at infinity); ridges between
+    # two original generators are bounded, since the mirror images surround them.
+    ends = np.asarray(vor.ridge_vertices, dtype=np.intp).reshape(-1, 2)[inside]
+    length = np.linalg.norm(vor.vertices[ends[:, 0]] - vor.vertices[ends[:, 1]], axis=1)
+    pairs = np.sort(ridges[inside][length > _MIN_RIDGE], axis=1)
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return pairs[order].astype(np.intp)
+
+
+def _near_degenerate(vor: Voronoi, n: int) -> bool:
+    """Whether a ridge of an original generator is unbounded or shorter than
+    _DEGENERATE_RIDGE, or a vertex is shared by more than three such ridges."""
+    ridges = vor.ridge_points
+    own = (ridges[:, 0] < n) | (ridges[:, 1] < n)
+    ends = np.asarray(vor.ridge_vertices, dtype=np.intp).reshape(-1, 2)[own]
+    if (ends < 0).any():
+        return True
+    length = np.linalg.norm(vor.vertices[ends[:, 0]] - vor.vertices[ends[:, 1]], axis=1)
+    degree = np.bincount(ends.ravel(), minlength=len(vor.vertices))
+    return bool((length < _DEGENERATE_RIDGE).any() or (degree > 3).any())
+
+
+def _wall_mirrored(points: np.ndarray, size: float) -> np.ndarray:
+    """The points, then the reflections across each wall of only the points whose cell can
+    touch that wall. Shape (n + r, 2).
+
+    Why the others are not needed: inside the square a reflection is never nearer than its own
+    generator, so the reflections change no cell there; they only close the cells that reach a
+    wall. A generator p whose cell touches wall W at w owns an empty disk centred at w of
+    radius |p - w| >= dist(p, W); so dist(p, W) <= R_W, the largest empty disk centred on W.
+    The distance to the nearest generator is 1-Lipschitz along W, so its maximum over samples
+    h apart plus h / 2 bounds R_W; every generator within that bound of W is reflected. If a
+    generator whose cell does not touch W kept anything beyond W, its convex cell would cross
+    the square's boundary at a point of a wall it does touch, beyond which its own reflection
+    is nearer: so no cell changes, in exact arithmetic (rounding: see _near_degenerate).
+    """
+    n = len(points)
+    samples = max(8, 4 * int(np.sqrt(n)))
+    s = np.linspace(0.0, size, samples + 1)
+    zero, side = np.zeros_like(s), np.full_like(s, size)
+    walls = [(zero, s), (side, s), (s, zero), (s, side)]  # x = 0, x = size, y = 0, y = size
+    gaps, _ = cKDTree(points).query(np.concatenate([np.column_stack(w) for w in walls]))
+    # A relative and an absolute margin keep rounding in the distances on the safe side.
+    reach = (gaps.reshape(4, -1).max(axis=1) + 0.5 * size / samples) * (1 + 1e-9) + 1e-12 * size
+    x, y = points[:, 0], points[:, 1]
+    return np.concatenate(
+        [
+            points,
+            np.column_stack([-x, y])[x <= reach[0]],
+            np.column_stack([2 * size - x, y])[size - x <= reach[1]],
+            np.column_stack([x, -y])[y <= reach[2]],
+            np.column_stack([x, 2 * size - y])[size - y <= reach[3]],
+        ]
+    )
 
 
 def _square(size: float) -> np.ndarray:

@@ -179,3 +179,41 @@ def test_cells_of_a_consensus_run_are_the_reference_cells_at_every_tick() -> Non
         assert state.cells is not None and len(state.cells) == len(reference)
         for a, e in zip(state.cells, reference, strict=True):
             np.testing.assert_array_equal(a, e)
+
+
+# Above SUBSET_MIRROR_ABOVE generators the neighbours come from the reflections that can close
+# a cell only; they are the full mirror's.
+
+
+@pytest.mark.parametrize(("n", "size"), [(60, 1.0), (300, 5.0), (1000, 9.0)])
+def test_subset_mirror_neighbours_equal_the_reference_on_random_layouts(n: int, size: float):
+    used = 0
+    for seed in range(8):
+        rng = np.random.default_rng(seed)
+        # Uniform, and clustered against one wall and one corner (cells that reach far).
+        points = rng.uniform(0.0, size, (n, 2))
+        points[: n // 4] *= 0.2
+        diagram = VoronoiDiagram(points, size)
+        used += diagram._subset is not None
+        np.testing.assert_array_equal(diagram.neighbours, bounded_voronoi(points, size).neighbours)
+    assert used >= 6  # the subset diagram served most layouts (it falls back when degenerate)
+
+
+def test_subset_mirror_leaves_out_most_reflections_and_falls_back_when_degenerate() -> None:
+    from masnet_mj.voronoi import _wall_mirrored
+
+    points = np.random.default_rng(3).uniform(0.0, 9.0, (1000, 2))
+    assert len(_wall_mirrored(points, 9.0)) < 1.5 * len(points)  # the full mirror has 5n
+    lattice = _layouts(100, np.random.default_rng(100))["lattice"]
+    diagram = VoronoiDiagram(lattice)
+    assert diagram._subset is None and diagram._full is not None  # co-circular: full mirror
+
+
+def test_subset_mirror_builds_the_full_diagram_only_for_cells() -> None:
+    points = np.random.default_rng(5).uniform(0.0, 3.0, (100, 2))
+    diagram = VoronoiDiagram(points, 3.0)
+    assert diagram._subset is not None and diagram._full is None
+    assert len(diagram.neighbours) > 0
+    assert diagram._full is None
+    for a, e in zip(diagram.cells, bounded_voronoi(points, 3.0).cells, strict=True):
+        np.testing.assert_array_equal(a, e)
