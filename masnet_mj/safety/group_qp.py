@@ -18,19 +18,27 @@ separated and the overlapping case). mink writes the two box limits as four gene
 takes them here as simple bounds, which is the same feasible set. The optimum is unique (H is
 positive definite), so the two formulations give the same dq up to rounding.
 
-Plain numpy and daqp: neither mujoco nor mink is imported here.
+Groups of more than :data:`SPARSE_ABOVE` robots (a packed crowd pressing on itself makes one
+of hundreds) are solved sparsely instead, by :func:`~masnet_mj.safety.sparse_qp.solve_sparse`.
+
+Plain numpy, scipy, daqp and piqp: neither mujoco nor mink is imported here.
 """
 
 from __future__ import annotations
 
 import daqp
 import numpy as np
+import scipy.sparse as sp
 
 from masnet_mj.exceptions import MasnetError
+from masnet_mj.safety.sparse_qp import solve_sparse
 from masnet_mj.safety.tuning import Tuning
 
 #: daqp's "no bound" for the collision rows' lower side (what qpsolvers passes too).
 NO_LOWER_BOUND = -1e30
+#: Groups of more robots go to the sparse solver (:mod:`~masnet_mj.safety.sparse_qp`), the
+#: rest to daqp's dense active set; both give the unique optimum (docs/swarm.md: measured).
+SPARSE_ABOVE = 60
 
 
 class GroupQpError(MasnetError):
@@ -113,8 +121,14 @@ class GroupQp:
         if not np.isfinite(cost).all() or (lo > hi).any():
             raise GroupQpError(f"the QP of a group of {len(members)} robots has no solution")
         rows, bound = self._collision_rows(members, pairs, positions)
+        hessian = self.hessian_diagonal[members].ravel()
+        if len(members) > SPARSE_ABOVE:
+            x = solve_sparse(hessian, cost, sp.csc_matrix(rows), bound, lo, hi)
+            if x is None:
+                raise GroupQpError(f"piqp found no solution for a group of {len(members)} robots")
+            return x.reshape(-1, 2) / self.dt
         x, _, exitflag, _ = daqp.solve(
-            np.diag(self.hessian_diagonal[members].ravel()),
+            np.diag(hessian),
             cost,
             rows,
             np.concatenate([hi, bound]),
@@ -127,8 +141,9 @@ class GroupQp:
 
     def _collision_rows(
         self, members: np.ndarray, pairs: np.ndarray, positions: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """CollisionAvoidanceLimit's rows over the group's dofs, shape (r, 2k), and bounds,
+    ) -> tuple[np.ndarray | sp.csc_matrix, np.ndarray]:
+        """CollisionAvoidanceLimit's rows over the group's dofs, shape (r, 2k) (sparse above
+        :data:`SPARSE_ABOVE` robots), and bounds,
         shape (r,) [m of dq], for the pairs whose gap is below the detection distance."""
         first, second = pairs[:, 0], pairs[:, 1]
         offset = positions[second] - positions[first]
@@ -146,8 +161,15 @@ class GroupQp:
         # Row r: +normal on the first robot's two dofs, -normal on the second's.
         slot = 2 * np.searchsorted(members, pairs)
         columns = slot[:, [0, 0, 1, 1]] + np.array([0, 1, 0, 1])
-        rows = np.zeros((len(pairs), 2 * len(members)))
-        rows[np.arange(len(pairs))[:, None], columns] = np.hstack([normal, -normal])
+        values, shape = np.hstack([normal, -normal]), (len(pairs), 2 * len(members))
+        if len(members) > SPARSE_ABOVE:
+            index = np.repeat(np.arange(len(pairs)), 4)
+            rows: np.ndarray | sp.csc_matrix = sp.csc_matrix(
+                (values.ravel(), (index, columns.ravel())), shape=shape
+            )
+        else:
+            rows = np.zeros(shape)
+            rows[np.arange(len(pairs))[:, None], columns] = values
         # gain (gap - min_distance) / dt beyond min_distance, 0 within it.
         bound = np.where(gap > self.min_distance, self.row_scale * (gap - self.min_distance), 0.0)
         return rows, bound
