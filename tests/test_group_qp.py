@@ -4,13 +4,14 @@ fails where mink's does."""
 
 from __future__ import annotations
 
+import daqp
 import mink
 import numpy as np
 import pytest
 from safety_cases import SEED
 from test_safety_closed_form import random_layout
 
-from masnet_mj.safety import DAMPING, derive_tuning
+from masnet_mj.safety import DAMPING, derive_tuning, group_qp
 from masnet_mj.safety.group_qp import GroupQp, GroupQpError
 from masnet_mj.safety.groups import pairs_within
 from masnet_mj.safety.ik_problem import GroupProblems
@@ -103,3 +104,38 @@ def test_a_robot_beyond_its_joint_range_fails_as_in_mink() -> None:
         mink_qps.solve(members, p, p, alpha)
     with pytest.raises(GroupQpError, match=r"^the QP of a group of 2 robots has no solution$"):
         numpy_qp.solve(members, np.zeros((0, 2), dtype=int), p, p, alpha)
+
+
+def dense_answer(
+    monkeypatch: pytest.MonkeyPatch, qp: GroupQp, *args: np.ndarray, primal_tol: float
+) -> np.ndarray:
+    """The group's velocities from daqp's dense solve whatever the group's size."""
+    monkeypatch.setattr(group_qp, "SPARSE_ABOVE", 10**9)
+    solve = daqp.solve
+    monkeypatch.setattr(
+        group_qp.daqp, "solve", lambda *a: solve(*a, primal_tol=primal_tol), raising=True
+    )
+    try:
+        return qp.solve(*args)
+    finally:
+        monkeypatch.undo()
+
+
+def test_a_large_packed_group_solved_sparsely_is_daqps_dense_answer(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    k = 80  # above SPARSE_ABOVE: one group of a packed crowd crossing itself
+    assert k > group_qp.SPARSE_ABOVE
+    rng = np.random.default_rng(SEED)
+    p = random_layout(rng, k, 0.6, 0.003) + 0.2
+    targets, alpha = p[rng.permutation(k)], rng.choice([0.9, 0.5, 0.1], k)
+    numpy_qp, _ = both_qps(k)
+    args = (np.arange(k), pairs_within(p, 0.2), p, targets, alpha)
+    got = numpy_qp.solve(*args)
+    # daqp stops within its primal tolerance (1e-6 m of dq by default, up to ~1e-4 m/s here);
+    # tightened, it gives the unique optimum, which the sparse path's polish reaches.
+    expected = dense_answer(monkeypatch, numpy_qp, *args, primal_tol=1e-12)
+    np.testing.assert_allclose(got, expected, rtol=0.0, atol=1e-9)
+    assert binding_rows(p, expected) > 20
+    default = dense_answer(monkeypatch, numpy_qp, *args, primal_tol=1e-6)
+    np.testing.assert_allclose(got, default, rtol=0.0, atol=1e-3)

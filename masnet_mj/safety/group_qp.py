@@ -37,8 +37,9 @@ from masnet_mj.safety.tuning import Tuning
 #: daqp's "no bound" for the collision rows' lower side (what qpsolvers passes too).
 NO_LOWER_BOUND = -1e30
 #: Groups of more robots go to the sparse solver (:mod:`~masnet_mj.safety.sparse_qp`), the
-#: rest to daqp's dense active set; both give the unique optimum (docs/swarm.md: measured).
-SPARSE_ABOVE = 60
+#: rest to daqp's dense active set (faster up to ~30 robots; kept to 50 so that groups of
+#: up to 50 get exactly what mink's daqp-solved QP gives, docs/swarm.md).
+SPARSE_ABOVE = 50
 
 
 class GroupQpError(MasnetError):
