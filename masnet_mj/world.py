@@ -143,6 +143,15 @@ class World:
     hull_radius: float
     force_limit: float
     contact_count: int = 0
+    #: The hulls' (contype, conaffinity) as compiled; a fault that removes a robot zeroes its
+    #: own, and :meth:`reset` restores them, so that every run starts with the same scene.
+    _hull_collision: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        hulls = self.hull_geom_ids
+        self._hull_collision = np.stack(
+            [self.model.geom_contype[hulls].copy(), self.model.geom_conaffinity[hulls].copy()]
+        )
 
     @classmethod
     def build(
@@ -204,7 +213,11 @@ class World:
         return len(self.qpos_adr)
 
     def reset(self, robot_positions: np.ndarray, source_positions: np.ndarray) -> None:
-        """Robots at rest at the given positions (zero velocity and acceleration)."""
+        """Robots at rest at the given positions (zero velocity and acceleration), every hull
+        colliding as compiled."""
+        hulls = self.hull_geom_ids
+        assert self._hull_collision is not None  # set in __post_init__
+        self.model.geom_contype[hulls], self.model.geom_conaffinity[hulls] = self._hull_collision
         mujoco.mj_resetData(self.model, self.data)
         self.contact_count = 0
         self.data.qpos[self.qpos_adr] = robot_positions

@@ -76,3 +76,20 @@ def test_cvt_recovers_the_hole():
 def test_thirty_percent_sensor_dropout_still_converges():
     _, states = _run("cvt", ["faults=[{kind='sensors_drop', time=0.0, fraction=0.3}]"], 20.0)
     assert states[-1].mean_centroid_distance < 0.01
+
+
+def test_a_removed_robot_collides_again_in_the_next_run():
+    s = load_scenario(
+        "scenarios/paper-static-cvt.toml",
+        ["safety.mode=none", "faults=[{kind='robot_fails', time=0.5, robot=2, remove=true}]"],
+        duration=1.0,
+    )
+    simulation = Simulation(s)
+    first = simulation.run()
+    hull = simulation.world.hull_geom_ids[2]
+    assert simulation.world.model.geom_contype[hull] == 0  # removed during the run
+    second = simulation.run()
+    np.testing.assert_array_equal(second.positions_final, first.positions_final)
+    # Before the fault of the second run the hull collides as compiled.
+    simulation.world.reset(first.positions_final, first.sources_final)
+    assert simulation.world.model.geom_contype[hull] != 0
