@@ -174,6 +174,7 @@ class Simulation:
         source_start = np.array(s.sources.positions, dtype=float)
         self.world.reset(self.start, source_start)
         self.policy.reset()
+        self.safety.reset()
         sources = make_source_motion(
             s.sources.motion,
             source_start,
@@ -266,6 +267,7 @@ class Simulation:
         if faults.apply(tick / self.scenario.control.rate):
             for robot in faults.removed:
                 remove_from_collisions(self.world, robot)
+                self.safety.remove(robot)  # and no reference keeps clear of it
             episode.trackers["tracker"] = self._tracker()
         tracker = episode.trackers.get("tracker", tracker)
         # A dropped sensor reads 0: it adds no workload and no weight to any centroid.

@@ -29,7 +29,13 @@ class Reference(NamedTuple):
 
 
 class ReferenceFilter(abc.ABC):
-    """Base of the reference filters: one method to implement."""
+    """Base of the reference filters: one method to implement, two hooks."""
+
+    def reset(self) -> None:  # noqa: B027 - a hook, deliberately empty by default
+        """Every robot takes part again (called at the start of every run)."""
+
+    def remove(self, robot: int) -> None:  # noqa: B027 - a hook, deliberately empty by default
+        """Robot ``robot`` was removed from the scene (a fault): nobody keeps clear of it."""
 
     @abc.abstractmethod
     def filter(

@@ -37,13 +37,21 @@ class ActivePairs(mink.Limit):
 
     def __init__(self, limit: mink.CollisionAvoidanceLimit) -> None:
         self.limit = limit
+        #: The geoms of each row, in mink's row order. Shape (r, 2) int.
+        self.row_geoms = np.array(limit.geom_id_pairs, dtype=np.intp).reshape(-1, 2)
+        #: Rows dropped because one of their geoms left the scene. Shape (r,) bool.
+        self.dropped = np.zeros(len(self.row_geoms), dtype=bool)
+
+    def drop_geom(self, geom: int) -> None:
+        """Drop the rows of every pair with ``geom`` (a robot removed from the scene)."""
+        self.dropped |= (self.row_geoms == geom).any(axis=1)
 
     def compute_qp_inequalities(
         self, configuration: mink.Configuration, dt: float
     ) -> mink.Constraint:
         G, h = self.limit.compute_qp_inequalities(configuration, dt)
         assert G is not None and h is not None
-        active = np.isfinite(h)
+        active = np.isfinite(h) & ~self.dropped
         if not active.any():
             return mink.Constraint()
         return mink.Constraint(G=G[active], h=h[active])

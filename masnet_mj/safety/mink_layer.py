@@ -20,7 +20,7 @@ from masnet_mj.safety.base import Reference, ReferenceFilter, hold
 from masnet_mj.safety.closed_form import DAMPING, SeparableStep
 from masnet_mj.safety.group_qp import GroupQp, GroupQpError
 from masnet_mj.safety.groups import members_by_group, merge_groups, pairs_by_group, pairs_within
-from masnet_mj.safety.ik_problem import SOLVER, IkProblem
+from masnet_mj.safety.ik_problem import SOLVER, ActivePairs, IkProblem
 from masnet_mj.safety.tuning import derive_tuning
 
 #: What a failed solve raises: mink's and the solver's errors, and numpy's on a bad problem.
@@ -134,6 +134,7 @@ class MinkSafety(ReferenceFilter):
             2 * self._hull_radius.max() + self.tuning.detection_distance + SeparableStep.RANGE_SLACK
         )
         self._group_qp = self._make_group_qp()
+        self._init_removal(hull_geoms)
         # The pairs whose rows the last grouped tick's solution meets with equality (or
         # fails); the next tick starts from their groups. Shape (m, 2) int.
         self._tight_pairs = np.zeros((0, 2), dtype=np.intp)
@@ -141,10 +142,7 @@ class MinkSafety(ReferenceFilter):
         self.grouped = grouped and self._group_qp is not None
         #: Ticks solved by the closed form alone, and ticks that needed mink's QP (whole scene,
         #: or at least one group), since construction; group QPs solved, and the largest group.
-        self.fast_solves = 0
-        self.qp_solves = 0
-        self.group_solves = 0
-        self.largest_group = 0
+        self.fast_solves = self.qp_solves = self.group_solves = self.largest_group = 0
 
     @property
     def configuration(self) -> mink.Configuration:
@@ -176,6 +174,38 @@ class MinkSafety(ReferenceFilter):
     def detection_distance(self) -> float:
         """Gap between hull surfaces [m] within which a pair's constraint enters the QP."""
         return self.tuning.detection_distance
+
+    def _init_removal(self, hull_geoms: np.ndarray) -> None:
+        self._hull_geoms = np.asarray(hull_geoms, dtype=np.intp)
+        # Robots removed from the scene by a fault; and the closed form's own pairs, all.
+        self._removed = np.zeros(len(self.qpos_adr), dtype=bool)
+        separable = self._separable
+        self._all_pairs = (
+            None if separable is None else (separable.first, separable.second, separable.radius_sum)
+        )
+
+    def reset(self) -> None:
+        """Every robot takes part again: no pair's rows are dropped."""
+        self._removed[:] = False
+        self._drop_pairs()
+
+    def remove(self, robot: int) -> None:
+        """Drop every collision row with robot ``robot``, in the whole-scene QP, the closed
+        form and the groups: a robot removed from the scene is no obstacle to keep clear of."""
+        self._removed[robot] = True
+        self._drop_pairs()
+
+    def _drop_pairs(self) -> None:
+        collision = self.scene.limits[-1]
+        if isinstance(collision, ActivePairs):
+            collision.dropped[:] = False
+            for geom in self._hull_geoms[self._removed]:
+                collision.drop_geom(int(geom))
+        if self._separable is not None and self._all_pairs is not None:
+            first, second, radius_sum = self._all_pairs
+            kept = ~(self._removed[first] | self._removed[second])
+            self._separable.first, self._separable.second = first[kept], second[kept]
+            self._separable.radius_sum = radius_sum[kept]
 
     def approach_fraction(self, gains: np.ndarray) -> np.ndarray:
         """mink's task gain per robot; see :meth:`Tuning.approach_fraction`. Shape (n,)."""
@@ -237,6 +267,8 @@ class MinkSafety(ReferenceFilter):
         step, trusted = separable.steps(positions, targets, alpha)
         v = step / self.dt
         pairs = pairs_within(positions, self._reach)
+        if self._removed.any():  # robots removed by a fault have no rows
+            pairs = pairs[~self._removed[pairs].any(axis=1)]
         first, second = pairs[:, 0], pairs[:, 1]
         radius_sum = self._hull_radius[first] + self._hull_radius[second]
         # Start from the groups of last tick's tight rows, which are nearly this tick's.
