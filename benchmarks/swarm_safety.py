@@ -31,7 +31,6 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # the checkout's package, even when another copy is installed
 
-from masnet_mj.naming import robot_prefix  # noqa: E402
 from masnet_mj.safety import MinkSafety  # noqa: E402
 from masnet_mj.voronoi import bounded_voronoi, voronoi_neighbours  # noqa: E402
 from masnet_mj.world import World  # noqa: E402
@@ -44,12 +43,8 @@ def swarm_layer(n: int, side: float, grouped: bool) -> MinkSafety:
     """The shipped tuning over n robots whose joint ranges span a square of this side [m]."""
     world = World.build(np.full((n, 2), 0.5), np.zeros((0, 2)))
     world.model.jnt_range[world.model.dof_jntid[world.dof_adr.ravel()]] = [HULL, side - HULL]
-    return MinkSafety(
-        world.model,
-        world.qpos_adr,
-        world.dof_adr,
-        [f"{robot_prefix(i)}center" for i in range(n)],
-        world.hull_geom_ids,
+    return MinkSafety.for_world(
+        world,
         control_period=0.02,
         max_speed=0.1,
         min_distance=0.005,

@@ -11,7 +11,7 @@ physics (timestep, force range); :meth:`World.build` replaces them only when ask
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -145,7 +145,7 @@ class World:
     contact_count: int = 0
     #: The hulls' (contype, conaffinity) as compiled; a fault that removes a robot zeroes its
     #: own, and :meth:`reset` restores them, so that every run starts with the same scene.
-    _hull_collision: np.ndarray | None = None
+    _hull_collision: np.ndarray | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         hulls = self.hull_geom_ids

@@ -13,7 +13,6 @@ from safety_cases import SCENARIOS, SEED, mink_scenario, mink_world
 from test_safety_closed_form import random_layout
 
 from masnet_mj import safety
-from masnet_mj.naming import robot_prefix
 from masnet_mj.safety import MinkSafety, group_qp
 from masnet_mj.safety.groups import members_by_group, merge_groups, pairs_within
 from masnet_mj.scenario import load_scenario
@@ -53,14 +52,9 @@ def layers(
     if hull_radius is not None:
         world.model.geom_size[world.hull_geom_ids, 0] = hull_radius
         world.model.geom_rbound[world.hull_geom_ids] = hull_radius
-    n = len(positions)
     built = [
-        MinkSafety(
-            world.model,
-            world.qpos_adr,
-            world.dof_adr,
-            [f"{robot_prefix(i)}center" for i in range(n)],
-            world.hull_geom_ids,
+        MinkSafety.for_world(
+            world,
             control_period=0.02,
             max_speed=0.1,
             min_distance=0.005,
@@ -107,12 +101,8 @@ def test_every_grouped_reference_of_a_run_is_the_whole_scenes(n: int, box: str) 
     layer = sim.safety
     assert isinstance(layer, MinkSafety)
     layer.grouped = True
-    check = MinkSafety(
-        sim.world.model,
-        sim.world.qpos_adr,
-        sim.world.dof_adr,
-        [f"{robot_prefix(i)}center" for i in range(n)],
-        sim.world.hull_geom_ids,
+    check = MinkSafety.for_world(
+        sim.world,
         control_period=layer.dt,
         max_speed=layer.tuning.max_speed,
         min_distance=layer.tuning.min_distance,
@@ -173,12 +163,8 @@ def test_other_sphere_hulls_are_grouped_and_give_the_whole_scenes_references() -
 def test_a_scene_without_the_closed_form_is_not_grouped() -> None:
     world = mink_world(mink_scenario([[0.3, 0.3], [0.6, 0.6]]))
     world.model.geom_type[world.hull_geom_ids] = mujoco.mjtGeom.mjGEOM_BOX  # not spheres
-    layer = safety.MinkSafety(
-        world.model,
-        world.qpos_adr,
-        world.dof_adr,
-        [f"{robot_prefix(i)}center" for i in range(2)],
-        world.hull_geom_ids,
+    layer = safety.MinkSafety.for_world(
+        world,
         control_period=0.02,
         max_speed=0.1,
         min_distance=0.005,

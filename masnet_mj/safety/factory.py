@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from masnet_mj.naming import robot_prefix
 from masnet_mj.safety.base import PassThrough, ReferenceFilter
 from masnet_mj.safety.mink_layer import MinkSafety
 
@@ -21,12 +20,8 @@ def make_reference_filter(scenario: Scenario, world: World) -> ReferenceFilter:
     if scenario.safety.mode == "none":
         return PassThrough()
     if scenario.safety.mode == "mink":
-        return MinkSafety(
-            world.model,
-            world.qpos_adr,
-            world.dof_adr,
-            [f"{robot_prefix(i)}center" for i in range(world.n_robots)],
-            world.hull_geom_ids,
+        return MinkSafety.for_world(
+            world,
             control_period=1.0 / scenario.control.rate,
             max_speed=scenario.safety.max_speed,
             min_distance=scenario.safety.min_distance,

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import mink
 import mujoco
@@ -16,12 +17,16 @@ import numpy as np
 import qpsolvers
 
 from masnet_mj.exceptions import MasnetError
+from masnet_mj.naming import robot_prefix
 from masnet_mj.safety.base import Reference, ReferenceFilter, hold
 from masnet_mj.safety.closed_form import DAMPING, SeparableStep
 from masnet_mj.safety.group_qp import GroupQp, GroupQpError
 from masnet_mj.safety.groups import members_by_group, merge_groups, pairs_by_group, pairs_within
 from masnet_mj.safety.ik_problem import SOLVER, ActivePairs, IkProblem
 from masnet_mj.safety.tuning import derive_tuning
+
+if TYPE_CHECKING:
+    from masnet_mj.world import World
 
 #: What a failed solve raises: mink's and the solver's errors, and numpy's on a bad problem.
 SOLVE_ERRORS = (mink.MinkError, qpsolvers.QPError, ValueError, np.linalg.LinAlgError)
@@ -143,6 +148,36 @@ class MinkSafety(ReferenceFilter):
         #: Ticks solved by the closed form alone, and ticks that needed mink's QP (whole scene,
         #: or at least one group), since construction; group QPs solved, and the largest group.
         self.fast_solves = self.qp_solves = self.group_solves = self.largest_group = 0
+
+    @classmethod
+    def for_world(
+        cls,
+        world: World,
+        *,
+        control_period: float,
+        max_speed: float,
+        min_distance: float,
+        kp: float,
+        kd: float,
+        fast_path: bool = True,
+        grouped: bool = False,
+    ) -> MinkSafety:
+        """The layer over a built world's robots (each tracked at its ``center`` site); the
+        keyword arguments are the constructor's."""
+        return cls(
+            world.model,
+            world.qpos_adr,
+            world.dof_adr,
+            [f"{robot_prefix(i)}center" for i in range(world.n_robots)],
+            world.hull_geom_ids,
+            control_period=control_period,
+            max_speed=max_speed,
+            min_distance=min_distance,
+            kp=kp,
+            kd=kd,
+            fast_path=fast_path,
+            grouped=grouped,
+        )
 
     @property
     def configuration(self) -> mink.Configuration:
