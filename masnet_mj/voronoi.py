@@ -100,6 +100,65 @@ def voronoi_neighbours(points: np.ndarray, size: float = 1.0) -> np.ndarray:
     return VoronoiDiagram(points, size).neighbours
 
 
+class Ridges(NamedTuple):
+    """The ridges between generators of their (unclipped) Voronoi diagram, as segments that
+    reach beyond the square where a ridge is unbounded.
+
+    Attributes:
+        pairs: The two generators of each ridge. Shape (k, 2) int.
+        ends: Its end points. Shape (k, 2, 2) [m]: ridge, end, (x, y).
+        sound: False if a ridge is shorter than 1e-6 m or a vertex joins more than three
+            ridges (near-degenerate: qhull's merging of facets may have dropped a ridge), or a
+            generator has no ridge (qhull dropped it: it coincides with another).
+    """
+
+    pairs: np.ndarray
+    ends: np.ndarray
+    sound: bool
+
+
+def ridges(points: np.ndarray, radius: float) -> Ridges:
+    """The ridges of the generators' Voronoi diagram, as far as the disk of ``radius`` about
+    the origin reaches.
+
+    Within the arena these are the bounded diagram's ridges between two generators (a cell
+    clipped to the square is the unclipped cell within it), from a diagram of n points rather
+    than the mirror's 5n. An unbounded ridge, between two neighbours on the convex hull,
+    leaves its finite vertex s perpendicular to the hull edge, away from the generators'
+    centroid (which lies strictly inside the hull); it is cut |s| + radius from s, beyond
+    every point of the disk.
+
+    Args:
+        points: Generators, at least 3, not all collinear. Shape (n, 2) [m].
+        radius: The disk about the origin that the ridges must cross [m].
+
+    Raises:
+        ValueError: If qhull fails (coincident or collinear generators).
+    """
+    points = np.asarray(points, dtype=float)
+    vor = _qhull(points)
+    pairs = vor.ridge_points.astype(np.intp)
+    ids = np.asarray(vor.ridge_vertices, dtype=np.intp).reshape(-1, 2)
+    ends = vor.vertices[ids]  # a ray's -1 reads the last vertex; replaced below
+    ray = np.flatnonzero(np.any(ids < 0, axis=1))
+    if len(ray):
+        start = vor.vertices[ids[ray].max(axis=1)]
+        a, b = points[pairs[ray, 0]], points[pairs[ray, 1]]
+        edge = b - a
+        normal = np.column_stack([-edge[:, 1], edge[:, 0]]) / np.hypot(*edge.T)[:, None]
+        outward = np.sign(np.einsum("ij,ij->i", 0.5 * (a + b) - points.mean(axis=0), normal))
+        reach = np.hypot(*start.T) + radius
+        ends[ray, 0] = start
+        ends[ray, 1] = start + (outward * reach)[:, None] * normal
+    finite = ids[(ids >= 0).all(axis=1)]
+    length = np.linalg.norm(vor.vertices[finite[:, 0]] - vor.vertices[finite[:, 1]], axis=1)
+    degree = np.bincount(ids[ids >= 0], minlength=len(vor.vertices))
+    # A generator that qhull dropped (it coincides with another) has no ridge.
+    every_generator = bool(np.bincount(pairs.ravel(), minlength=len(points)).all())
+    sound = every_generator and not ((length < _DEGENERATE_RIDGE).any() or (degree > 3).any())
+    return Ridges(pairs, ends, bool(sound))
+
+
 class VoronoiDiagram:
     """qhull's diagram of the generators mirrored across the walls, built once, read twice.
 

@@ -18,6 +18,7 @@ from masnet_mj.partition.nearest import (
     nearest_three_kdtree,
     nearest_two,
 )
+from masnet_mj.partition.raster import TOLERANCE, SensorGrid, grid_assignment
 from masnet_mj.partition.regions import Regions
 
 # The tracker's cell moments are updated incrementally in floating point; every this many
@@ -57,6 +58,11 @@ class PartitionTracker:
     could be nearer than both (see :meth:`_decide_by_pairs`) does a KD-tree of the robots
     decide it; a KD-tree's near-ties go to the brute force.
 
+    Sensors on a grid, with more than 32 robots, are assigned afresh at every update from the
+    robots' Voronoi ridges instead (:mod:`~masnet_mj.partition.raster`, the same assignment),
+    at a cost that does not grow with the sensors whose certificate ran out: with robots packed
+    in a corner of a large arena, nearly all of them at every tick.
+
     The cell moments (per cell: sum of phi, phi x, phi y, phi |x|^2 with coordinates from
     ``origin``, and the count of positive readings) follow the sensors that changed cell when
     the readings are static, and are summed afresh when readings come with each update.
@@ -68,6 +74,8 @@ class PartitionTracker:
             every :meth:`update` brings its own. Shape (m,) [density].
         origin: Origin of the moments' coordinates; the arena centre keeps the second moment
             small, so H1 from moments keeps its precision. Shape (2,) [m].
+        raster: Assign sensors on a grid from the Voronoi ridges with more than 32 robots
+            (False: always by certificates, as the tests of that path need).
     """
 
     def __init__(
@@ -76,6 +84,7 @@ class PartitionTracker:
         cell_area: float,
         static_readings: np.ndarray | None = None,
         origin: tuple[float, float] = (0.5, 0.5),
+        raster: bool = True,
     ) -> None:
         sensors = np.asarray(sensors, dtype=float)
         self.cell_area = float(cell_area)
@@ -103,8 +112,15 @@ class PartitionTracker:
         # One region only: the sensors that may fall due before the budget passes _horizon.
         self._candidates: np.ndarray | None = None
         self._horizon = 0.0
-        #: How many sensors the last update re-decided.
+        #: How many sensors the last update re-decided (from the ridges: by the exact rule).
         self.last_redecided = 0
+        self._grid = SensorGrid.of(sensors) if raster else None
+        # The ridges must reach every sensor; rounding in their vertices is far below this.
+        self._reach = 2.0 * float(np.hypot(*np.abs(sensors).max(axis=0))) if m else 0.0
+        self._raster_tolerance = TOLERANCE * float(np.ptp(sensors, axis=0).max()) if m else 0.0
+        #: Whether the last update assigned the sensors from the Voronoi ridges.
+        self.last_rastered = False
+        self._certified = False  # whether the keys (and pairs) certify the assignment
 
     def update(self, robots: np.ndarray, readings: np.ndarray | None = None) -> Partition:
         """The partition for this tick's robot positions.
@@ -125,16 +141,41 @@ class PartitionTracker:
         robots = np.array(robots, dtype=float)  # a copy: the next update compares against it
         previous, self._robots = self._robots, robots
         fresh = previous is None or previous.shape != robots.shape
-        if fresh:
-            self._start(robots)
-            undecided = np.arange(len(self._key))
+        rastered = self._raster(robots)
+        self.last_rastered = rastered is not None
+        if rastered is not None:
+            changed, old, new = self._replace(rastered)
         else:
-            assert previous is not None
-            undecided = self._spend(robots, previous)
-        self.last_redecided = len(undecided)
-        changed, old, new = self._reassign(undecided, robots)
+            if fresh or not self._certified:
+                self._start(robots)
+                undecided = np.arange(len(self._key))
+            else:
+                assert previous is not None
+                undecided = self._spend(robots, previous)
+            self.last_redecided = len(undecided)
+            changed, old, new = self._reassign(undecided, robots)
         self._update_moments(len(robots), fresh, readings, changed, old, new)
         return self._result(robots)
+
+    def _raster(self, robots: np.ndarray) -> np.ndarray | None:
+        """The assignment from the robots' Voronoi ridges, or None where it does not apply
+        (sensors not on a grid, 32 robots or fewer, an unsound diagram)."""
+        if self._grid is None or len(robots) <= BRUTE_FORCE_MAX_ROBOTS:
+            return None
+        done = grid_assignment(self._grid, robots, self._reach, self._raster_tolerance)
+        if done is None:
+            return None
+        self._certified = False  # the keys no longer describe the assignment
+        assignment, self.last_redecided = done
+        return assignment
+
+    def _replace(self, assignment: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Take a whole new assignment; return the sensors that changed cell, old and new."""
+        changed = (assignment != self.assignment).nonzero()[0]
+        old, new = self.assignment[changed], assignment[changed]
+        assignment.flags.writeable = False
+        self.assignment = assignment
+        return changed, old, new
 
     def _reassign(
         self, undecided: np.ndarray, robots: np.ndarray
@@ -190,6 +231,7 @@ class PartitionTracker:
 
     def _start(self, robots: np.ndarray) -> None:
         """Budgets and regions for a new set of robots; every sensor undecided."""
+        self._certified = True  # once every sensor is decided, next
         n = len(robots)
         self._regions = Regions(self._sensors_xy.T, n)
         self._budget = np.zeros(self._regions.count)
