@@ -13,11 +13,11 @@ near-degenerate configurations (tests/test_voronoi.py).
 :class:`VoronoiDiagram` is one qhull diagram read both ways: its neighbour pairs are
 :func:`voronoi_neighbours`'s and its cells, built on first access, :func:`bounded_voronoi`'s, to
 the bit. The consensus policy needs the pairs every tick and a recording the cells on some
-ticks: one diagram per tick serves both. Above ``SUBSET_MIRROR_ABOVE`` generators the pairs
-come from a diagram with only the reflections that can close a cell (about 1.2n points instead
-of 5n; 4x faster at 1000), equal to the full mirror's in exact arithmetic; near-degenerate
-diagrams, where qhull's rounding depends on the point set, fall back to the full mirror (about
-1 % of uniform random layouts of 1000), and the cells are always the full mirror's.
+ticks: one diagram per tick serves both. Above ``PLAIN_DIAGRAM_ABOVE`` generators the pairs
+come from the generators' own diagram with its ridges clipped to the square (n points instead
+of 5n, and the diagram the partition tracker reads the same tick, :func:`ridges`), equal to the
+full mirror's in exact arithmetic; near-degenerate diagrams, where qhull's rounding depends on
+the point set, fall back to the full mirror, and the cells are always the full mirror's.
 """
 
 from __future__ import annotations
@@ -27,18 +27,18 @@ from functools import cached_property
 from typing import NamedTuple, overload
 
 import numpy as np
-from scipy.spatial import QhullError, Voronoi, cKDTree
+from scipy.spatial import QhullError, Voronoi
 
 # Ridges shorter than this [m] are a shared corner, not a shared boundary (four co-circular
 # generators), and do not make two cells neighbours.
 _MIN_RIDGE = 1e-9
 
-#: Above this many generators the neighbours come from a diagram with only the reflections
-#: that can bound a cell (see :func:`_wall_mirrored`): about 1.2n points instead of 5n.
-SUBSET_MIRROR_ABOVE = 50
-#: A diagram with a ridge shorter than this [m] next to an original generator, or a vertex
-#: shared by more than three ridges, is near-degenerate: there qhull's merging of facets
-#: depends on the whole point set, so the neighbours are read from the full mirror instead.
+#: Above this many generators the neighbours come from the generators' own diagram, its
+#: ridges clipped to the square (see :func:`_clipped_neighbours`): n points instead of 5n.
+PLAIN_DIAGRAM_ABOVE = 50
+#: A diagram with a ridge shorter than this [m], or a vertex shared by more than three ridges,
+#: is near-degenerate: there qhull's merging of facets depends on the whole point set, so the
+#: neighbours are read from the full mirror instead, as are those of a ridge clipped shorter.
 _DEGENERATE_RIDGE = 1e-6
 
 
@@ -136,7 +136,7 @@ def ridges(points: np.ndarray, radius: float) -> Ridges:
         ValueError: If qhull fails (coincident or collinear generators).
     """
     points = np.asarray(points, dtype=float)
-    vor = _qhull(points)
+    vor = _plain_qhull(points)
     pairs = vor.ridge_points.astype(np.intp)
     ids = np.asarray(vor.ridge_vertices, dtype=np.intp).reshape(-1, 2)
     ends = vor.vertices[ids]  # a ray's -1 reads the last vertex; replaced below
@@ -174,30 +174,29 @@ class VoronoiDiagram:
         self._points = points = np.asarray(points, dtype=float)
         self.n, self.size = len(points), size
         self._full: Voronoi | None = None
-        self._subset: Voronoi | None = None
+        self._pairs: np.ndarray | None = None
         if self.n < 2:  # one cell is the whole square; no diagram to build
+            self._pairs = np.zeros((0, 2), dtype=np.intp)
             return
-        if self.n > SUBSET_MIRROR_ABOVE:
-            subset = _qhull(_wall_mirrored(points, size))
-            if not _near_degenerate(subset, self.n):
-                self._subset = subset
-        if self._subset is None:
+        if self.n > PLAIN_DIAGRAM_ABOVE:
+            self._pairs = _clipped_neighbours(points, size)
+        if self._pairs is None:
             self._full = _qhull(_mirrored(points, size))
 
     @cached_property
     def neighbours(self) -> np.ndarray:
         """Pairs (i < j) of cells that share a boundary segment, sorted. Shape (p, 2) int."""
-        vor = self._subset if self._subset is not None else self._full
-        if vor is None:
-            return np.zeros((0, 2), dtype=np.intp)
-        return _neighbours(vor, self.n)
+        if self._pairs is not None:
+            return self._pairs
+        assert self._full is not None
+        return _neighbours(self._full, self.n)
 
     @cached_property
     def cells(self) -> list[np.ndarray]:
         """The cells clipped to the square, counter-clockwise; :func:`bounded_voronoi`'s."""
         if self.n < 2:
             return [_square(self.size)] if self.n else []
-        if self._full is None:  # only the subset was built: the cells are the full mirror's
+        if self._full is None:  # only the plain diagram was built: the cells are the mirror's
             self._full = _qhull(_mirrored(self._points, self.size))
         return _cells(self._full, self.n, self.size)
 
@@ -229,6 +228,63 @@ class LazyCells(Sequence[np.ndarray]):
         return iter(self._diagram.cells)
 
 
+def _plain_qhull(points: np.ndarray) -> Voronoi:
+    """qhull's diagram of exactly these points, kept for the next call with the same points:
+    the tracker and the policy of one tick both read the robots' diagram."""
+    global _LAST_PLAIN
+    key = points.tobytes()
+    last = _LAST_PLAIN
+    if last is not None and last[0] == key:
+        return last[1]
+    vor = _qhull(points)
+    _LAST_PLAIN = (key, vor)  # one tuple, replaced whole
+    return vor
+
+
+_LAST_PLAIN: tuple[bytes, Voronoi] | None = None
+
+
+def _clipped_neighbours(points: np.ndarray, size: float) -> np.ndarray | None:
+    """:func:`_neighbours` of the full mirror, from the generators' own diagram: the pairs
+    whose ridge, clipped to the square, is longer than _MIN_RIDGE (inside the square the
+    clipped cells are the mirror's cells). None where rounding could tell the two apart: an
+    unsound diagram (see :func:`ridges`), or a ridge clipped to less than _DEGENERATE_RIDGE."""
+    if len(points) < 3:
+        return None
+    try:
+        diagram = ridges(points, 2.0 * size)
+    except ValueError:  # collinear generators: the mirror's diagram is not
+        return None
+    if not diagram.sound:
+        return None
+    length = _clipped_lengths(diagram.ends, size)
+    if ((length > 0.0) & (length < _DEGENERATE_RIDGE)).any():
+        return None
+    pairs = np.sort(diagram.pairs[length > _MIN_RIDGE], axis=1)
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return pairs[order].astype(np.intp)
+
+
+def _clipped_lengths(ends: np.ndarray, size: float) -> np.ndarray:
+    """Length of each segment inside the square (0, size)^2 (Liang-Barsky). Shape (k,) [m].
+
+    Args:
+        ends: Segments. Shape (k, 2, 2) [m]: segment, end, (x, y).
+    """
+    start, step = ends[:, 0], ends[:, 1] - ends[:, 0]
+    enter, leave = np.zeros(len(ends)), np.ones(len(ends))
+    outside = np.zeros(len(ends), dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for axis in range(2):
+            for p, q in ((-step[:, axis], start[:, axis]), (step[:, axis], size - start[:, axis])):
+                outside |= (p == 0.0) & (q < 0.0)  # parallel to this wall, beyond it
+                t = q / p
+                enter = np.where(p < 0.0, np.maximum(enter, t), enter)
+                leave = np.where(p > 0.0, np.minimum(leave, t), leave)
+    inside = ~outside & (leave > enter)
+    return np.where(inside, (leave - enter) * np.hypot(step[:, 0], step[:, 1]), 0.0)
+
+
 def _qhull(points: np.ndarray) -> Voronoi:
     try:
         return Voronoi(points)
@@ -247,53 +303,6 @@ def _neighbours(vor: Voronoi, n: int) -> np.ndarray:
     pairs = np.sort(ridges[inside][length > _MIN_RIDGE], axis=1)
     order = np.lexsort((pairs[:, 1], pairs[:, 0]))
     return pairs[order].astype(np.intp)
-
-
-def _near_degenerate(vor: Voronoi, n: int) -> bool:
-    """Whether a ridge of an original generator is unbounded or shorter than
-    _DEGENERATE_RIDGE, or a vertex is shared by more than three such ridges."""
-    ridges = vor.ridge_points
-    own = (ridges[:, 0] < n) | (ridges[:, 1] < n)
-    ends = np.asarray(vor.ridge_vertices, dtype=np.intp).reshape(-1, 2)[own]
-    if (ends < 0).any():
-        return True
-    length = np.linalg.norm(vor.vertices[ends[:, 0]] - vor.vertices[ends[:, 1]], axis=1)
-    degree = np.bincount(ends.ravel(), minlength=len(vor.vertices))
-    return bool((length < _DEGENERATE_RIDGE).any() or (degree > 3).any())
-
-
-def _wall_mirrored(points: np.ndarray, size: float) -> np.ndarray:
-    """The points, then the reflections across each wall of only the points whose cell can
-    touch that wall. Shape (n + r, 2).
-
-    Why the others are not needed: inside the square a reflection is never nearer than its own
-    generator, so the reflections change no cell there; they only close the cells that reach a
-    wall. A generator p whose cell touches wall W at w owns an empty disk centred at w of
-    radius |p - w| >= dist(p, W); so dist(p, W) <= R_W, the largest empty disk centred on W.
-    The distance to the nearest generator is 1-Lipschitz along W, so its maximum over samples
-    h apart plus h / 2 bounds R_W; every generator within that bound of W is reflected. If a
-    generator whose cell does not touch W kept anything beyond W, its convex cell would cross
-    the square's boundary at a point of a wall it does touch, beyond which its own reflection
-    is nearer: so no cell changes, in exact arithmetic (rounding: see _near_degenerate).
-    """
-    n = len(points)
-    samples = max(8, 4 * int(np.sqrt(n)))
-    s = np.linspace(0.0, size, samples + 1)
-    zero, side = np.zeros_like(s), np.full_like(s, size)
-    walls = [(zero, s), (side, s), (s, zero), (s, side)]  # x = 0, x = size, y = 0, y = size
-    gaps, _ = cKDTree(points).query(np.concatenate([np.column_stack(w) for w in walls]))
-    # A relative and an absolute margin keep rounding in the distances on the safe side.
-    reach = (gaps.reshape(4, -1).max(axis=1) + 0.5 * size / samples) * (1 + 1e-9) + 1e-12 * size
-    x, y = points[:, 0], points[:, 1]
-    return np.concatenate(
-        [
-            points,
-            np.column_stack([-x, y])[x <= reach[0]],
-            np.column_stack([2 * size - x, y])[size - x <= reach[1]],
-            np.column_stack([x, -y])[y <= reach[2]],
-            np.column_stack([x, 2 * size - y])[size - y <= reach[3]],
-        ]
-    )
 
 
 def _square(size: float) -> np.ndarray:

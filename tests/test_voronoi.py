@@ -181,39 +181,53 @@ def test_cells_of_a_consensus_run_are_the_reference_cells_at_every_tick() -> Non
             np.testing.assert_array_equal(a, e)
 
 
-# Above SUBSET_MIRROR_ABOVE generators the neighbours come from the reflections that can close
-# a cell only; they are the full mirror's.
+# Above PLAIN_DIAGRAM_ABOVE generators the neighbours come from the generators' own diagram,
+# its ridges clipped to the square; they are the full mirror's.
 
 
 @pytest.mark.parametrize(("n", "size"), [(60, 1.0), (300, 5.0), (1000, 9.0)])
-def test_subset_mirror_neighbours_equal_the_reference_on_random_layouts(n: int, size: float):
+def test_clipped_neighbours_equal_the_reference_on_random_layouts(n: int, size: float):
     used = 0
     for seed in range(8):
         rng = np.random.default_rng(seed)
-        # Uniform, and clustered against one wall and one corner (cells that reach far).
+        # Uniform, clustered against one wall and one corner (cells that reach far), and
+        # packed in a corner (most ridges run out of the square).
         points = rng.uniform(0.0, size, (n, 2))
         points[: n // 4] *= 0.2
+        if seed % 2:
+            points *= 0.2
         diagram = VoronoiDiagram(points, size)
-        used += diagram._subset is not None
+        used += diagram._full is None
         np.testing.assert_array_equal(diagram.neighbours, bounded_voronoi(points, size).neighbours)
-    assert used >= 6  # the subset diagram served most layouts (it falls back when degenerate)
+    assert used >= 6  # the plain diagram served most layouts (it falls back when degenerate)
 
 
-def test_subset_mirror_leaves_out_most_reflections_and_falls_back_when_degenerate() -> None:
-    from masnet_mj.voronoi import _wall_mirrored
+def test_clipped_lengths_of_segments_in_and_across_the_square() -> None:
+    from masnet_mj.voronoi import _clipped_lengths
 
-    points = np.random.default_rng(3).uniform(0.0, 9.0, (1000, 2))
-    assert len(_wall_mirrored(points, 9.0)) < 1.5 * len(points)  # the full mirror has 5n
+    ends = np.array(
+        [
+            [[0.2, 0.2], [0.6, 0.5]],  # inside: 0.5
+            [[-1.0, 0.5], [3.0, 0.5]],  # across, along a row: 2
+            [[-1.0, -1.0], [3.0, 3.0]],  # through two corners: 2 sqrt 2
+            [[2.5, 0.0], [2.5, 2.0]],  # beyond a wall, parallel to it
+            [[-1.0, 1.0], [1.0, 3.0]],  # touches the corner (0, 2) only
+            [[1.0, 1.0], [1.0, 1.0]],  # a point
+        ]
+    )
+    np.testing.assert_allclose(
+        _clipped_lengths(ends, 2.0), [0.5, 2.0, 2 * np.sqrt(2), 0.0, 0.0, 0.0], atol=1e-15
+    )
+
+
+def test_plain_diagram_falls_back_when_degenerate_and_builds_the_mirror_only_for_cells() -> None:
     lattice = _layouts(100, np.random.default_rng(100))["lattice"]
     diagram = VoronoiDiagram(lattice)
-    assert diagram._subset is None and diagram._full is not None  # co-circular: full mirror
-
-
-def test_subset_mirror_builds_the_full_diagram_only_for_cells() -> None:
+    assert diagram._full is not None  # co-circular: the full mirror
+    np.testing.assert_array_equal(diagram.neighbours, bounded_voronoi(lattice).neighbours)
     points = np.random.default_rng(5).uniform(0.0, 3.0, (100, 2))
     diagram = VoronoiDiagram(points, 3.0)
-    assert diagram._subset is not None and diagram._full is None
-    assert len(diagram.neighbours) > 0
+    assert diagram._full is None and len(diagram.neighbours) > 0
     assert diagram._full is None
     for a, e in zip(diagram.cells, bounded_voronoi(points, 3.0).cells, strict=True):
         np.testing.assert_array_equal(a, e)
