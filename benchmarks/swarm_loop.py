@@ -52,14 +52,12 @@ from masnet_mj.policies import Observation  # noqa: E402
 from masnet_mj.scenario import Scenario, load_scenario  # noqa: E402
 from masnet_mj.simulation import Simulation  # noqa: E402
 
-#: label -> (scenario file, ticks timed by default, starts measured by default). The packed
-#: start of 1000 robots is left out by default: its grouped safety QPs take minutes per tick
-#: (docs/swarm.md).
+#: label -> (scenario file, ticks timed by default, starts measured by default).
 CONFIGS = {
     "12x1e4": (ROOT / "scenarios" / "paper-static-consensus.toml", 50, ("packed", "spread")),
     "100x1e5": (ROOT / "scenarios" / "swarm-100.toml", 20, ("packed", "spread")),
     "300x3e5": (ROOT / "scenarios" / "swarm-300.toml", 10, ("packed", "spread")),
-    "1000x1e6": (ROOT / "scenarios" / "swarm-1000.toml", 5, ("spread",)),
+    "1000x1e6": (ROOT / "scenarios" / "swarm-1000.toml", 10, ("packed", "spread")),
 }
 STAGES = ("sense", "partition", "policy", "safety", "observe", "pd", "physics", "sources")
 
