@@ -173,3 +173,19 @@ def test_a_scene_without_the_closed_form_is_not_grouped() -> None:
         grouped=True,
     )
     assert not layer.grouped
+    assert layer.scene.built_limits[2] is not None  # the whole-scene QP keeps its rows
+
+
+def test_a_grouped_layer_builds_the_whole_scene_rows_only_when_ungrouped() -> None:
+    # Robots 0 and 1 head for each other: a collision row binds.
+    p = np.array([[0.40, 0.5], [0.46, 0.5], [0.85, 0.85]])
+    targets = np.array([[0.46, 0.5], [0.40, 0.5], [0.86, 0.84]])
+    grouped, whole = layers(p)
+    assert grouped.scene.built_limits[2] is None and len(grouped.limits) == 2
+    grouped.grouped = False
+    assert grouped.scene.built_limits[2] is not None and len(grouped.limits) == 3
+    grouped.fast_path = whole.fast_path = True
+    a = grouped.filter(p, np.zeros_like(p), targets, np.ones(3))
+    b = whole.filter(p, np.zeros_like(p), targets, np.ones(3))
+    assert grouped.qp_solves == 1  # the closed form saw the binding row: the QP ran
+    np.testing.assert_array_equal(a.velocities, b.velocities)

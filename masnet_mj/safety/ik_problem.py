@@ -58,9 +58,15 @@ class ActivePairs(mink.Limit):
 
 
 def make_limits(
-    model: mujoco.MjModel, dof_adr: np.ndarray, hull_geoms: np.ndarray, tuning: Tuning
+    model: mujoco.MjModel,
+    dof_adr: np.ndarray,
+    hull_geoms: np.ndarray,
+    tuning: Tuning,
+    *,
+    collision: bool = True,
 ) -> tuple[mink.ConfigurationLimit, mink.VelocityLimit, mink.CollisionAvoidanceLimit | None]:
-    """The QP's joint-range, speed and (for two robots or more) collision limits.
+    """The QP's joint-range, speed and (for two robots or more, if ``collision``) collision
+    limits.
 
     Walls: mink drops every collision pair with a body welded to the world (the walls are
     worldbody geoms), so walls are not collision pairs here. They are kept by the slide-joint
@@ -72,21 +78,29 @@ def make_limits(
         dof_adr: qvel addresses of (slide_x, slide_y) per robot. Shape (n, 2) int.
         hull_geoms: Collision geom id of each robot's hull. Shape (n,) int.
         tuning: The gains, ``max_speed`` and ``min_distance``.
+        collision: Whether to build the collision limit (one candidate pair per two robots:
+            n (n - 1) / 2 of them, seconds at 1000 robots; the grouped path has no use for it).
     """
     joint_names = [model.joint(int(j)).name for j in model.dof_jntid[dof_adr.ravel()]]
     configuration_limit = mink.ConfigurationLimit(model, gain=tuning.configuration_gain)
     velocity_limit = mink.VelocityLimit(model, dict.fromkeys(joint_names, tuning.max_speed))
-    if len(dof_adr) < 2:
+    if len(dof_adr) < 2 or not collision:
         return configuration_limit, velocity_limit, None
+    return configuration_limit, velocity_limit, make_collision_limit(model, hull_geoms, tuning)
+
+
+def make_collision_limit(
+    model: mujoco.MjModel, hull_geoms: np.ndarray, tuning: Tuning
+) -> mink.CollisionAvoidanceLimit:
+    """mink's collision limit over every pair of the robots' hulls (see :func:`make_limits`)."""
     hulls = [int(g) for g in hull_geoms]
-    collision_limit = mink.CollisionAvoidanceLimit(
+    return mink.CollisionAvoidanceLimit(
         model,
         [(hulls, hulls)],
         gain=tuning.collision_gain,
         minimum_distance_from_collisions=tuning.min_distance,
         collision_detection_distance=tuning.detection_distance,
     )
-    return configuration_limit, velocity_limit, collision_limit
 
 
 class IkProblem:
@@ -99,6 +113,8 @@ class IkProblem:
         sites: Name of each robot's centre site, in robot order.
         hull_geoms: Collision geom id of each robot's hull. Shape (n,) int.
         tuning: The limits' gains.
+        collision: Whether to build the collision limit now (else :meth:`add_collision_limit`
+            may add it later).
     """
 
     def __init__(
@@ -109,6 +125,8 @@ class IkProblem:
         sites: Sequence[str],
         hull_geoms: np.ndarray,
         tuning: Tuning,
+        *,
+        collision: bool = True,
     ) -> None:
         self.qpos_adr = np.asarray(qpos_adr)
         self.dof_adr = np.asarray(dof_adr)
@@ -120,12 +138,25 @@ class IkProblem:
             mink.FrameTask(name, "site", position_cost=1.0, orientation_cost=0.0) for name in sites
         ]
         #: The ConfigurationLimit, VelocityLimit and CollisionAvoidanceLimit (None for one
-        #: robot) as mink builds them.
-        self.built_limits = make_limits(model, self.dof_adr, hull_geoms, tuning)
+        #: robot, or not built yet) as mink builds them.
+        self.built_limits = make_limits(
+            model, self.dof_adr, hull_geoms, tuning, collision=collision
+        )
         configuration_limit, velocity_limit, collision_limit = self.built_limits
         self.limits: list[mink.Limit] = [configuration_limit, velocity_limit]
         if collision_limit is not None:
             self.limits.append(ActivePairs(collision_limit))
+
+    def add_collision_limit(
+        self, model: mujoco.MjModel, hull_geoms: np.ndarray, tuning: Tuning
+    ) -> None:
+        """Build the collision limit if it was not built (for two robots or more)."""
+        configuration_limit, velocity_limit, collision_limit = self.built_limits
+        if collision_limit is not None or len(self.dof_adr) < 2:
+            return
+        collision_limit = make_collision_limit(model, hull_geoms, tuning)
+        self.built_limits = (configuration_limit, velocity_limit, collision_limit)
+        self.limits.append(ActivePairs(collision_limit))
 
     def solve(self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray) -> np.ndarray:
         """The solved velocity per robot. Shape (n, 2) [m/s].

@@ -117,37 +117,77 @@ class MinkSafety(ReferenceFilter):
         )
         self.qpos_adr = np.asarray(qpos_adr)
         self.dof_adr = np.asarray(dof_adr)
-        #: The whole-scene problem.
-        self.scene = IkProblem(model, self.qpos_adr, self.dof_adr, sites, hull_geoms, self.tuning)
+        self._model = model
+        #: The whole-scene problem. The grouped path does not use its collision limit (one
+        #: candidate pair per two robots, seconds to build at 1000 robots): it is built only
+        #: when the whole-scene QP may run (see :attr:`grouped`).
+        self.scene = IkProblem(
+            model,
+            self.qpos_adr,
+            self.dof_adr,
+            sites,
+            hull_geoms,
+            self.tuning,
+            collision=not grouped,
+        )
         #: Whether :meth:`filter` tries the closed form before the whole-scene QP.
         self.fast_path = fast_path
         self.scene.configuration.update(self.scene.q)
-        self._separable = SeparableStep.build(
-            model,
-            self.scene.configuration.data,
-            qpos_adr=self.qpos_adr,
-            dof_adr=self.dof_adr,
-            site_ids=self.scene.site_ids,
-            hull_geoms=hull_geoms,
-            tasks=self.scene.tasks,
-            limits=self.scene.built_limits,
-            tuning=self.tuning,
-        )
         self._hull_radius = model.geom_size[np.asarray(hull_geoms, dtype=int), 0].copy()
         # The largest centre distance of a pair in range [m].
         self._reach = float(
             2 * self._hull_radius.max() + self.tuning.detection_distance + SeparableStep.RANGE_SLACK
         )
-        self._group_qp = self._make_group_qp()
-        self._init_removal(hull_geoms)
+        self._hull_geoms = np.asarray(hull_geoms, dtype=np.intp)
+        # Robots removed from the scene by a fault.
+        self._removed = np.zeros(len(self.qpos_adr), dtype=bool)
+        self._build_closed_form()
         # The pairs whose rows the last grouped tick's solution meets with equality (or
         # fails); the next tick starts from their groups. Shape (m, 2) int.
         self._tight_pairs = np.zeros((0, 2), dtype=np.intp)
-        #: Whether :meth:`filter` solves per group (possible only where the closed form is).
-        self.grouped = grouped and self._group_qp is not None
+        self._grouped = False
+        self.grouped = grouped
         #: Ticks solved by the closed form alone, and ticks that needed mink's QP (whole scene,
         #: or at least one group), since construction; group QPs solved, and the largest group.
         self.fast_solves = self.qp_solves = self.group_solves = self.largest_group = 0
+
+    @property
+    def grouped(self) -> bool:
+        """Whether :meth:`filter` solves per group (possible only where the closed form is).
+
+        Setting it off on a layer built grouped builds the whole-scene QP's collision limit
+        (and the closed form's pairs from it) first.
+        """
+        return self._grouped
+
+    @grouped.setter
+    def grouped(self, value: bool) -> None:
+        self._grouped = value and self._group_qp is not None
+        if not self._grouped and self.scene.built_limits[2] is None and len(self.qpos_adr) > 1:
+            self.scene.add_collision_limit(self._model, self._hull_geoms, self.tuning)
+            self._build_closed_form()
+            self._drop_pairs()
+
+    def _build_closed_form(self) -> None:
+        """The closed form over the scene's tasks and limits (its pairs are the collision
+        limit's, none without it), and the group QPs built from its arrays."""
+        self._separable = SeparableStep.build(
+            self._model,
+            self.scene.configuration.data,
+            qpos_adr=self.qpos_adr,
+            dof_adr=self.dof_adr,
+            site_ids=self.scene.site_ids,
+            hull_geoms=self._hull_geoms,
+            tasks=self.scene.tasks,
+            limits=self.scene.built_limits,
+            tuning=self.tuning,
+        )
+        separable = self._separable
+        # The closed form's own pairs, all (a fault's removal drops some, reset restores).
+        self._all_pairs = (
+            None if separable is None else (separable.first, separable.second, separable.radius_sum)
+        )
+        self._group_qp = self._make_group_qp()
 
     @classmethod
     def for_world(
@@ -209,15 +249,6 @@ class MinkSafety(ReferenceFilter):
     def detection_distance(self) -> float:
         """Gap between hull surfaces [m] within which a pair's constraint enters the QP."""
         return self.tuning.detection_distance
-
-    def _init_removal(self, hull_geoms: np.ndarray) -> None:
-        self._hull_geoms = np.asarray(hull_geoms, dtype=np.intp)
-        # Robots removed from the scene by a fault; and the closed form's own pairs, all.
-        self._removed = np.zeros(len(self.qpos_adr), dtype=bool)
-        separable = self._separable
-        self._all_pairs = (
-            None if separable is None else (separable.first, separable.second, separable.radius_sum)
-        )
 
     def reset(self) -> None:
         """Every robot takes part again: no pair's rows are dropped."""
