@@ -14,7 +14,8 @@ from test_safety_closed_form import random_layout
 
 from masnet_mj import safety
 from masnet_mj.safety import MinkSafety, group_qp
-from masnet_mj.safety.groups import members_by_group, merge_groups, pairs_within
+from masnet_mj.safety import grouped as grouped_path
+from masnet_mj.safety.groups import PairMemory, members_by_group, merge_groups, pairs_within
 from masnet_mj.scenario import load_scenario
 from masnet_mj.simulation import Simulation
 
@@ -37,6 +38,18 @@ def test_merging_joins_groups_transitively() -> None:
     merged = merge_groups(labels, np.array([[0, 3], [3, 5], [1, 2]]))
     groups = members_by_group(merged, np.unique(merged))
     assert sorted(g.tolist() for g in groups) == [[0, 3, 5], [1, 2], [4]]
+
+
+def test_a_remembered_pair_is_forgotten_after_its_ticks() -> None:
+    memory = PairMemory(5)
+    memory.remember(np.array([[0, 1], [2, 3], [1, 4]]), np.array([1, 3, 0]))
+    np.testing.assert_array_equal(memory.pairs(), [[0, 1], [2, 3]])  # [1, 4]: not at all
+    memory.remember(np.zeros((0, 2), dtype=int), np.zeros(0, dtype=int))
+    np.testing.assert_array_equal(memory.pairs(), [[2, 3]])
+    memory.remember(np.array([[2, 3]]), np.array([1]))  # seen again: the longer memory stays
+    np.testing.assert_array_equal(memory.pairs(), [[2, 3]])
+    memory.remember(np.zeros((0, 2), dtype=int), np.zeros(0, dtype=int))
+    assert memory.pairs().shape == (0, 2)
 
 
 # --------------------------------------------------------------------------------------------
@@ -189,3 +202,30 @@ def test_a_grouped_layer_builds_the_whole_scene_rows_only_when_ungrouped() -> No
     b = whole.filter(p, np.zeros_like(p), targets, np.ones(3))
     assert grouped.qp_solves == 1  # the closed form saw the binding row: the QP ran
     np.testing.assert_array_equal(a.velocities, b.velocities)
+
+
+def test_a_crowd_remembered_for_longer_has_the_same_references_in_fewer_solves(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # swarm-300's packed start: the crowd presses outwards, its tight rows couple most robots.
+    scenario = load_scenario(SCENARIOS / "swarm-300.toml", duration=0.2)
+    sim = Simulation(scenario)
+    inputs: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def record(state: Any) -> None:
+        if not state.final:
+            inputs.append((state.positions, state.targets.positions, state.targets.gains))
+
+    sim.run(observers=[record])
+
+    def replay() -> tuple[MinkSafety, list[np.ndarray]]:
+        layer = Simulation(scenario).safety
+        assert isinstance(layer, MinkSafety) and layer.grouped
+        return layer, [layer.filter(p, np.zeros_like(p), t, g).velocities for p, t, g in inputs]
+
+    remembering, expected = replay()
+    monkeypatch.setattr(grouped_path, "SEED_TICKS", 1)
+    forgetting, got = replay()
+    assert remembering.largest_group > group_qp.SPARSE_ABOVE
+    assert max(float(np.abs(a - b).max()) for a, b in zip(expected, got, strict=True)) <= 1e-9
+    assert remembering.group_solves < forgetting.group_solves

@@ -87,3 +87,39 @@ def pairs_by_group(labels: np.ndarray, pairs: np.ndarray, groups: np.ndarray) ->
     start = np.searchsorted(sorted_labels, groups, side="left")
     stop = np.searchsorted(sorted_labels, groups, side="right")
     return [pairs[order[i:j]] for i, j in zip(start, stop, strict=True)]
+
+
+class PairMemory:
+    """The pairs that shaped the groups of the last ticks, to start the next tick from.
+
+    Any partition is a valid start (module docstring), so what is remembered changes only how
+    many rounds of merging a tick takes and how large its groups are, never its answer. Each
+    pair is remembered for a number of ticks given when it is seen (:meth:`remember`).
+
+    Args:
+        n: Robots.
+    """
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self._keys = np.zeros(0, dtype=np.int64)  # i n + j per pair, sorted
+        self._until = np.zeros(0, dtype=np.int64)  # the last tick it is remembered for
+        self._now = 0
+
+    def pairs(self) -> np.ndarray:
+        """The pairs remembered for this tick. Shape (m, 2) int."""
+        return np.stack(np.divmod(self._keys, self.n), axis=1).astype(np.intp)
+
+    def remember(self, pairs: np.ndarray, ticks: np.ndarray) -> None:
+        """End a tick: remember each of ``pairs`` (shape (m, 2) int) for the next ``ticks``
+        ticks (shape (m,) int, at least 1), or longer if it already was."""
+        keys = pairs[:, 0].astype(np.int64) * self.n + pairs[:, 1]
+        keys = np.concatenate([self._keys, keys])
+        until = np.concatenate([self._until, self._now + np.asarray(ticks, dtype=np.int64)])
+        order = np.lexsort((-until, keys))  # by key, the longest memory first
+        keys, until = keys[order], until[order]
+        first = np.ones(len(keys), dtype=bool)
+        first[1:] = keys[1:] != keys[:-1]
+        self._now += 1
+        kept = first & (until >= self._now)
+        self._keys, self._until = keys[kept], until[kept]

@@ -19,9 +19,8 @@ import qpsolvers
 from masnet_mj.exceptions import MasnetError
 from masnet_mj.naming import robot_prefix
 from masnet_mj.safety.base import Reference, ReferenceFilter, hold
-from masnet_mj.safety.closed_form import DAMPING, SeparableStep
-from masnet_mj.safety.group_qp import GroupQp, GroupQpError
-from masnet_mj.safety.groups import members_by_group, merge_groups, pairs_by_group, pairs_within
+from masnet_mj.safety.closed_form import SeparableStep
+from masnet_mj.safety.grouped import GroupedSolver
 from masnet_mj.safety.ik_problem import SOLVER, ActivePairs, IkProblem
 from masnet_mj.safety.tuning import derive_tuning
 
@@ -134,22 +133,15 @@ class MinkSafety(ReferenceFilter):
         self.fast_path = fast_path
         self.scene.configuration.update(self.scene.q)
         self._hull_radius = model.geom_size[np.asarray(hull_geoms, dtype=int), 0].copy()
-        # The largest centre distance of a pair in range [m].
-        self._reach = float(
-            2 * self._hull_radius.max() + self.tuning.detection_distance + SeparableStep.RANGE_SLACK
-        )
         self._hull_geoms = np.asarray(hull_geoms, dtype=np.intp)
         # Robots removed from the scene by a fault.
         self._removed = np.zeros(len(self.qpos_adr), dtype=bool)
         self._build_closed_form()
-        # The pairs whose rows the last grouped tick's solution meets with equality (or
-        # fails); the next tick starts from their groups. Shape (m, 2) int.
-        self._tight_pairs = np.zeros((0, 2), dtype=np.intp)
         self._grouped = False
         self.grouped = grouped
         #: Ticks solved by the closed form alone, and ticks that needed mink's QP (whole scene,
-        #: or at least one group), since construction; group QPs solved, and the largest group.
-        self.fast_solves = self.qp_solves = self.group_solves = self.largest_group = 0
+        #: or at least one group), since construction.
+        self.fast_solves = self.qp_solves = 0
 
     @property
     def grouped(self) -> bool:
@@ -162,7 +154,7 @@ class MinkSafety(ReferenceFilter):
 
     @grouped.setter
     def grouped(self, value: bool) -> None:
-        self._grouped = value and self._group_qp is not None
+        self._grouped = value and self._groups is not None
         if not self._grouped and self.scene.built_limits[2] is None and len(self.qpos_adr) > 1:
             self.scene.add_collision_limit(self._model, self._hull_geoms, self.tuning)
             self._build_closed_form()
@@ -170,7 +162,7 @@ class MinkSafety(ReferenceFilter):
 
     def _build_closed_form(self) -> None:
         """The closed form over the scene's tasks and limits (its pairs are the collision
-        limit's, none without it), and the group QPs built from its arrays."""
+        limit's, none without it), and the grouped path built from its arrays."""
         self._separable = SeparableStep.build(
             self._model,
             self.scene.configuration.data,
@@ -187,7 +179,9 @@ class MinkSafety(ReferenceFilter):
         self._all_pairs = (
             None if separable is None else (separable.first, separable.second, separable.radius_sum)
         )
-        self._group_qp = self._make_group_qp()
+        self._groups = (
+            None if separable is None else GroupedSolver(separable, self._hull_radius, self.tuning)
+        )
 
     @classmethod
     def for_world(
@@ -218,6 +212,16 @@ class MinkSafety(ReferenceFilter):
             fast_path=fast_path,
             grouped=grouped,
         )
+
+    @property
+    def group_solves(self) -> int:
+        """Group QPs solved since construction (or since grouping was set off)."""
+        return 0 if self._groups is None else self._groups.group_solves
+
+    @property
+    def largest_group(self) -> int:
+        """The largest group solved since then (robots)."""
+        return 0 if self._groups is None else self._groups.largest_group
 
     @property
     def configuration(self) -> mink.Configuration:
@@ -327,87 +331,15 @@ class MinkSafety(ReferenceFilter):
         self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Velocity per robot, shape (n, 2) [m/s], and which robots' groups failed, shape (n,)
-        bool; see the class docstring."""
-        separable, n = self._separable, len(positions)
-        assert separable is not None
-        step, trusted = separable.steps(positions, targets, alpha)
-        v = step / self.dt
-        pairs = pairs_within(positions, self._reach)
-        if self._removed.any():  # robots removed by a fault have no rows
-            pairs = pairs[~self._removed[pairs].any(axis=1)]
-        first, second = pairs[:, 0], pairs[:, 1]
-        radius_sum = self._hull_radius[first] + self._hull_radius[second]
-        # Start from the groups of last tick's tight rows, which are nearly this tick's.
-        labels = merge_groups(np.arange(n), self._tight_pairs)
-        held = np.zeros(n, dtype=bool)
-        # A robot whose closed form cannot be trusted is solved by the QP, which reports why;
-        # robots of a seeded group are solved together.
-        pending = np.flatnonzero(~trusted | (np.bincount(labels, minlength=n)[labels] > 1))
-        solves = self.group_solves
-        while True:
-            # Pending groups are solved before any row between groups is checked.
-            joined = pairs[:0]
-            if not len(pending):
-                cross = np.flatnonzero(labels[first] != labels[second])
-                binds = separable.binding(
-                    positions, step, first[cross], second[cross], radius_sum[cross]
-                )
-                joined = pairs[cross[binds]]
-                if not len(joined):
-                    break
-            labels = merge_groups(labels, joined)
-            groups = np.unique(labels[np.concatenate([joined.ravel(), pending])])
-            pending = pending[:0]
-            for members, inside in zip(
-                members_by_group(labels, groups), pairs_by_group(labels, pairs, groups), strict=True
-            ):
-                v[members], held[members] = self._solve_group(
-                    members, inside, positions, targets, alpha
-                )
-                step[members] = np.where(held[members, None], 0.0, v[members] * self.dt)
-        self._tight_pairs = pairs[separable.binding(positions, step, first, second, radius_sum)]
-        if solves == self.group_solves:
+        bool; see :mod:`~masnet_mj.safety.grouped`."""
+        assert self._groups is not None
+        solves = self._groups.group_solves
+        v, held = self._groups.solve(positions, targets, alpha, self._removed)
+        if solves == self._groups.group_solves:
             self.fast_solves += 1
         else:
             self.qp_solves += 1
         return v, held
-
-    def _solve_group(
-        self,
-        members: np.ndarray,
-        pairs: np.ndarray,
-        positions: np.ndarray,
-        targets: np.ndarray,
-        alpha: np.ndarray,
-    ) -> tuple[np.ndarray, bool]:
-        """One group's velocity, shape (k, 2) [m/s] (zero if failed), and whether it failed."""
-        assert self._group_qp is not None
-        self.group_solves += 1
-        self.largest_group = max(self.largest_group, len(members))
-        try:
-            v = self._group_qp.solve(members, pairs, positions, targets, alpha)
-        except (GroupQpError, ValueError, np.linalg.LinAlgError):
-            return np.zeros((len(members), 2)), True
-        if not np.all(np.isfinite(v)):
-            return np.zeros((len(members), 2)), True
-        return v, False
-
-    def _make_group_qp(self) -> GroupQp | None:
-        """The QP of any group, from the closed form's arrays (which are mink's); None where
-        the closed form does not apply."""
-        separable = self._separable
-        if separable is None:
-            return None
-        return GroupQp(
-            weight=separable.weight,
-            damping=DAMPING,
-            site_offset=separable.site_offset,
-            lower=separable.lower,
-            upper=separable.upper,
-            step_limit=separable.step_limit,
-            hull_radius=self._hull_radius,
-            tuning=self.tuning,
-        )
 
 
 def _ms_since(started: float) -> float:

@@ -1,0 +1,164 @@
+"""The grouped path of :class:`~masnet_mj.safety.mink_layer.MinkSafety`: each tick's QP solved
+per group of interacting robots, from where the last ticks' groups left off.
+
+Every robot first takes its own closed-form step
+(:meth:`~masnet_mj.safety.closed_form.SeparableStep.steps`); robots joined by a collision row
+that this does not meet are merged into groups, and each group is solved apart
+(:class:`~masnet_mj.safety.group_qp.GroupQp`) until no row between two groups binds; why that
+is the whole-scene QP's optimum is in :mod:`~masnet_mj.safety.groups`. Since any partition is
+a valid start, a tick starts from groups remembered from the last ticks
+(:class:`~masnet_mj.safety.groups.PairMemory`, :meth:`GroupedSolver.remember`), solved before
+any row between groups is checked.
+
+Plain numpy and scipy: neither mujoco nor mink is imported here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from masnet_mj.safety.closed_form import DAMPING, SeparableStep
+from masnet_mj.safety.group_qp import SPARSE_ABOVE, GroupQp, GroupQpError
+from masnet_mj.safety.groups import (
+    PairMemory,
+    members_by_group,
+    merge_groups,
+    pairs_by_group,
+    pairs_within,
+)
+from masnet_mj.safety.tuning import Tuning
+
+#: Ticks a pair tight, or joining two groups, in a crowd's group stays in the next ticks'
+#: starting groups (:meth:`GroupedSolver.remember`). Any value gives the same answers, only
+#: other groups on the way.
+SEED_TICKS = 25
+
+
+class GroupedSolver:
+    """The grouped QP of every tick.
+
+    Args:
+        separable: The closed form, whose arrays (mink's) the group QPs are built from.
+        hull_radius: Each robot's sphere hull radius. Shape (n,) [m].
+        tuning: The limits' gains.
+    """
+
+    def __init__(self, separable: SeparableStep, hull_radius: np.ndarray, tuning: Tuning) -> None:
+        self.separable = separable
+        self.hull_radius = hull_radius
+        self.dt = tuning.dt
+        #: The largest centre distance of a pair in range [m].
+        self.reach = float(
+            2 * hull_radius.max() + tuning.detection_distance + SeparableStep.RANGE_SLACK
+        )
+        #: The QP of any group.
+        self.qp = GroupQp(
+            weight=separable.weight,
+            damping=DAMPING,
+            site_offset=separable.site_offset,
+            lower=separable.lower,
+            upper=separable.upper,
+            step_limit=separable.step_limit,
+            hull_radius=hull_radius,
+            tuning=tuning,
+        )
+        self.seeds = PairMemory(len(hull_radius))
+        #: Group QPs solved since construction, and the largest group.
+        self.group_solves = self.largest_group = 0
+
+    def solve(
+        self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray, removed: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity per robot, shape (n, 2) [m/s], and which robots' groups failed, shape (n,)
+        bool (see the module docstring).
+
+        Args:
+            positions: Robot positions p. Shape (n, 2) [m].
+            targets: The tasks' targets. Shape (n, 2) [m].
+            alpha: Task gain per robot. Shape (n,).
+            removed: Robots removed by a fault, which have no rows. Shape (n,) bool.
+        """
+        separable, n = self.separable, len(positions)
+        step, trusted = separable.steps(positions, targets, alpha)
+        v = step / self.dt
+        pairs = pairs_within(positions, self.reach)
+        if removed.any():
+            pairs = pairs[~removed[pairs].any(axis=1)]
+        first, second = pairs[:, 0], pairs[:, 1]
+        radius_sum = self.hull_radius[first] + self.hull_radius[second]
+        labels = merge_groups(np.arange(n), self.seeds.pairs())
+        merged = [pairs[:0]]
+        held = np.zeros(n, dtype=bool)
+        # A robot whose closed form cannot be trusted is solved by the QP, which reports why;
+        # robots of a seeded group are solved together.
+        pending = np.flatnonzero(~trusted | (np.bincount(labels, minlength=n)[labels] > 1))
+        while True:
+            # Pending groups are solved before any row between groups is checked.
+            joined = pairs[:0]
+            if not len(pending):
+                cross = np.flatnonzero(labels[first] != labels[second])
+                binds = separable.binding(
+                    positions, step, first[cross], second[cross], radius_sum[cross]
+                )
+                joined = pairs[cross[binds]]
+                if not len(joined):
+                    break
+            labels = merge_groups(labels, joined)
+            merged.append(joined)
+            groups = np.unique(labels[np.concatenate([joined.ravel(), pending])])
+            pending = pending[:0]
+            for members, inside in zip(
+                members_by_group(labels, groups), pairs_by_group(labels, pairs, groups), strict=True
+            ):
+                v[members], held[members] = self._solve_group(
+                    members, inside, positions, targets, alpha
+                )
+                step[members] = np.where(held[members, None], 0.0, v[members] * self.dt)
+        tight = pairs[separable.binding(positions, step, first, second, radius_sum)]
+        self.remember(tight, np.concatenate(merged), labels)
+        return v, held
+
+    def remember(self, tight: np.ndarray, joined: np.ndarray, labels: np.ndarray) -> None:
+        """Start the next ticks from the groups of this tick's tight pairs (rows its solution
+        meets with equality, or fails) and of the pairs that joined two of its groups
+        (shapes (m, 2) int; ``labels``, shape (n,) int, are its final groups).
+
+        In a group holding a set of more than :data:`~masnet_mj.safety.group_qp.SPARSE_ABOVE`
+        robots coupled by tight rows, both are remembered for SEED_TICKS ticks (a group that
+        is only large because its robots' closed-form steps crossed, as on a first tick, is
+        not such a group). A packed crowd pressing outwards is one such set, whose tight rows
+        change from tick to tick: started from the last tick's alone, its group loses a few
+        robots, which its solution then pushes into, and is solved a second time with them
+        (swarm-1000's packed start: 2.4 sparse solves of ~2000 dofs per tick; 1.3 so).
+        Elsewhere a tight pair is remembered for the next tick and a joined one not at all:
+        robots that no longer interact are better apart, their QPs being smaller.
+        """
+        n = len(labels)
+        crowd = np.zeros(n, dtype=bool)
+        if len(tight) >= SPARSE_ABOVE:  # fewer tight pairs couple at most SPARSE_ABOVE robots
+            component = merge_groups(np.arange(n), tight)
+            coupled = (np.bincount(component, minlength=n) > SPARSE_ABOVE)[component]
+            crowd[labels[coupled]] = True  # the groups holding such a set
+        both = np.concatenate([tight, joined])
+        near = crowd[labels[both[:, 0]]]
+        alone = np.repeat([1, 0], [len(tight), len(joined)])
+        self.seeds.remember(both, np.where(near, SEED_TICKS, alone))
+
+    def _solve_group(
+        self,
+        members: np.ndarray,
+        pairs: np.ndarray,
+        positions: np.ndarray,
+        targets: np.ndarray,
+        alpha: np.ndarray,
+    ) -> tuple[np.ndarray, bool]:
+        """One group's velocity, shape (k, 2) [m/s] (zero if failed), and whether it failed."""
+        self.group_solves += 1
+        self.largest_group = max(self.largest_group, len(members))
+        try:
+            v = self.qp.solve(members, pairs, positions, targets, alpha)
+        except (GroupQpError, ValueError, np.linalg.LinAlgError):
+            return np.zeros((len(members), 2)), True
+        if not np.all(np.isfinite(v)):
+            return np.zeros((len(members), 2)), True
+        return v, False
