@@ -204,7 +204,7 @@ def test_a_grouped_layer_builds_the_whole_scene_rows_only_when_ungrouped() -> No
     np.testing.assert_array_equal(a.velocities, b.velocities)
 
 
-def test_a_crowd_remembered_for_longer_has_the_same_references_in_fewer_solves(
+def test_a_crowd_remembered_and_grown_first_has_the_same_references_in_fewer_solves(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     # swarm-300's packed start: the crowd presses outwards, its tight rows couple most robots.
@@ -224,7 +224,9 @@ def test_a_crowd_remembered_for_longer_has_the_same_references_in_fewer_solves(
         return layer, [layer.filter(p, np.zeros_like(p), t, g).velocities for p, t, g in inputs]
 
     remembering, expected = replay()
+    # As before both: tight pairs remembered for one tick, no robot joined before solving.
     monkeypatch.setattr(grouped_path, "SEED_TICKS", 1)
+    monkeypatch.setattr(grouped_path, "NEAR_MARGIN", -np.inf)
     forgetting, got = replay()
     assert remembering.largest_group > group_qp.SPARSE_ABOVE
     assert max(float(np.abs(a - b).max()) for a, b in zip(expected, got, strict=True)) <= 1e-9

@@ -7,8 +7,11 @@ that this does not meet are merged into groups, and each group is solved apart
 (:class:`~masnet_mj.safety.group_qp.GroupQp`) until no row between two groups binds; why that
 is the whole-scene QP's optimum is in :mod:`~masnet_mj.safety.groups`. Since any partition is
 a valid start, a tick starts from groups remembered from the last ticks
-(:class:`~masnet_mj.safety.groups.PairMemory`, :meth:`GroupedSolver.remember`), solved before
-any row between groups is checked.
+(:class:`~masnet_mj.safety.groups.PairMemory`, :meth:`GroupedSolver.remember`), with the
+robots about to press into a crowd's group joined to it (:meth:`GroupedSolver._starting_groups`),
+and those groups are solved before any row between groups is checked. Neither changes an
+answer, only how many group QPs a tick takes: in a packed crowd (swarm-1000's start), one
+sparse solve of ~1000 robots per tick (1.1 on average) instead of 2-3.
 
 Plain numpy and scipy: neither mujoco nor mink is imported here.
 """
@@ -32,6 +35,11 @@ from masnet_mj.safety.tuning import Tuning
 #: starting groups (:meth:`GroupedSolver.remember`). Any value gives the same answers, only
 #: other groups on the way.
 SEED_TICKS = 25
+
+
+#: How close [m of dq] a guessed step may come to a row's bound for the robot to join a crowd's
+#: group before it is solved (:meth:`GroupedSolver._starting_groups`).
+NEAR_MARGIN = 1e-3
 
 
 class GroupedSolver:
@@ -63,6 +71,8 @@ class GroupedSolver:
             tuning=tuning,
         )
         self.seeds = PairMemory(len(hull_radius))
+        #: The last tick's displacement per robot (zero if held). Shape (n, 2) [m].
+        self.last_step = np.zeros((len(hull_radius), 2))
         #: Group QPs solved since construction, and the largest group.
         self.group_solves = self.largest_group = 0
 
@@ -86,7 +96,7 @@ class GroupedSolver:
             pairs = pairs[~removed[pairs].any(axis=1)]
         first, second = pairs[:, 0], pairs[:, 1]
         radius_sum = self.hull_radius[first] + self.hull_radius[second]
-        labels = merge_groups(np.arange(n), self.seeds.pairs())
+        labels = self._starting_groups(positions, step, pairs, radius_sum)
         merged = [pairs[:0]]
         held = np.zeros(n, dtype=bool)
         # A robot whose closed form cannot be trusted is solved by the QP, which reports why;
@@ -116,7 +126,36 @@ class GroupedSolver:
                 step[members] = np.where(held[members, None], 0.0, v[members] * self.dt)
         tight = pairs[separable.binding(positions, step, first, second, radius_sum)]
         self.remember(tight, np.concatenate(merged), labels)
+        self.last_step = np.where(held[:, None], 0.0, step)
         return v, held
+
+    def _starting_groups(
+        self, positions: np.ndarray, step: np.ndarray, pairs: np.ndarray, radius_sum: np.ndarray
+    ) -> np.ndarray:
+        """Group label per robot to start the tick from, shape (n,) int: the remembered groups,
+        and into each of more than SPARSE_ABOVE robots every robot that a row would nearly
+        bind to it, guessing the group's steps from the last tick's and the others' from the
+        closed form (``step``, shape (n, 2) [m]). Such a robot would otherwise join only
+        once the group is solved, and cost a second solve of it; one too many costs little."""
+        n = len(positions)
+        labels = merge_groups(np.arange(n), self.seeds.pairs())
+        size = np.bincount(labels, minlength=n)[labels]
+        crowd = size > SPARSE_ABOVE
+        if not crowd.any():
+            return labels
+        first, second = pairs[:, 0], pairs[:, 1]
+        edge = np.flatnonzero(
+            (crowd[first] != crowd[second]) | (crowd[first] & (labels[first] != labels[second]))
+        )
+        guess = np.where(crowd[:, None], self.last_step, step)
+        a, b = first[edge], second[edge]
+        offset = positions[b] - positions[a]
+        distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
+        gap = distance - radius_sum[edge]
+        closing = np.einsum("ij,ij->i", offset, guess[a] - guess[b]) / np.maximum(distance, 1e-12)
+        room = np.maximum(self.separable.row_scale * (gap - self.separable.min_distance), 0.0)
+        near = (gap <= 0.0) | (closing > room - NEAR_MARGIN)
+        return merge_groups(labels, pairs[edge[near]])
 
     def remember(self, tight: np.ndarray, joined: np.ndarray, labels: np.ndarray) -> None:
         """Start the next ticks from the groups of this tick's tight pairs (rows its solution
