@@ -2,7 +2,8 @@
 inside the arena and speed-limited.
 
 With :mod:`masnet_mj.safety.closed_form` and :mod:`masnet_mj.safety.ik_problem`, the only
-modules that import mink (the grouped path's QPs, :mod:`masnet_mj.safety.group_qp`, do not).
+modules that import mink (the grouped path, :mod:`masnet_mj.safety.grouped` and its QPs,
+:mod:`masnet_mj.safety.group_qp`, do not).
 """
 
 from __future__ import annotations
@@ -55,10 +56,11 @@ class MinkSafety(ReferenceFilter):
       (:mod:`~masnet_mj.safety.groups` says why that is the whole-scene QP's optimum). A group's
       QP is mink's over a scene of just its robots, built in numpy from the closed form's arrays
       (which are read from mink's tasks and limits) and handed to daqp directly
-      (:class:`~masnet_mj.safety.group_qp.GroupQp`). Since any partition is a valid start, a
-      tick starts from the groups of the last tick's tight rows, solved before any row between
-      groups is checked: that keeps groups near the size of the optimum's active components
-      (a packed start would otherwise merge every robot into one group). Only pairs within
+      (:class:`~masnet_mj.safety.group_qp.GroupQp`; sparse above 50 robots). Since any
+      partition is a valid start, a tick starts from groups remembered from the last ticks'
+      tight rows, solved before any row between groups is checked: that keeps groups near the
+      size of the optimum's active components (a packed start would otherwise merge every
+      robot into one group); :mod:`~masnet_mj.safety.grouped` has the loop. Only pairs within
       reach (a cKDTree query) are looked at, so the cost grows with the robots and the groups,
       not with their square. A solver failure holds only the robots of the group that failed
       (its neighbours are then checked against a robot at rest, and join the group, held too,
