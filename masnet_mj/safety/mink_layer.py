@@ -2,7 +2,8 @@
 inside the arena and speed-limited.
 
 With :mod:`masnet_mj.safety.closed_form` and :mod:`masnet_mj.safety.ik_problem`, the only
-modules that import mink (the grouped path's QPs, :mod:`masnet_mj.safety.group_qp`, do not).
+modules that import mink (the grouped path, :mod:`masnet_mj.safety.grouped` and its QPs,
+:mod:`masnet_mj.safety.group_qp`, do not).
 """
 
 from __future__ import annotations
@@ -19,9 +20,8 @@ import qpsolvers
 from masnet_mj.exceptions import MasnetError
 from masnet_mj.naming import robot_prefix
 from masnet_mj.safety.base import Reference, ReferenceFilter, hold
-from masnet_mj.safety.closed_form import DAMPING, SeparableStep
-from masnet_mj.safety.group_qp import GroupQp, GroupQpError
-from masnet_mj.safety.groups import members_by_group, merge_groups, pairs_by_group, pairs_within
+from masnet_mj.safety.closed_form import SeparableStep
+from masnet_mj.safety.grouped import GroupedSolver
 from masnet_mj.safety.ik_problem import SOLVER, ActivePairs, IkProblem
 from masnet_mj.safety.tuning import derive_tuning
 
@@ -56,10 +56,11 @@ class MinkSafety(ReferenceFilter):
       (:mod:`~masnet_mj.safety.groups` says why that is the whole-scene QP's optimum). A group's
       QP is mink's over a scene of just its robots, built in numpy from the closed form's arrays
       (which are read from mink's tasks and limits) and handed to daqp directly
-      (:class:`~masnet_mj.safety.group_qp.GroupQp`). Since any partition is a valid start, a
-      tick starts from the groups of the last tick's tight rows, solved before any row between
-      groups is checked: that keeps groups near the size of the optimum's active components
-      (a packed start would otherwise merge every robot into one group). Only pairs within
+      (:class:`~masnet_mj.safety.group_qp.GroupQp`; sparse above 50 robots). Since any
+      partition is a valid start, a tick starts from groups remembered from the last ticks'
+      tight rows, solved before any row between groups is checked: that keeps groups near the
+      size of the optimum's active components (a packed start would otherwise merge every
+      robot into one group); :mod:`~masnet_mj.safety.grouped` has the loop. Only pairs within
       reach (a cKDTree query) are looked at, so the cost grows with the robots and the groups,
       not with their square. A solver failure holds only the robots of the group that failed
       (its neighbours are then checked against a robot at rest, and join the group, held too,
@@ -117,37 +118,72 @@ class MinkSafety(ReferenceFilter):
         )
         self.qpos_adr = np.asarray(qpos_adr)
         self.dof_adr = np.asarray(dof_adr)
-        #: The whole-scene problem.
-        self.scene = IkProblem(model, self.qpos_adr, self.dof_adr, sites, hull_geoms, self.tuning)
+        self._model = model
+        #: The whole-scene problem. The grouped path does not use its collision limit (one
+        #: candidate pair per two robots, seconds to build at 1000 robots): it is built only
+        #: when the whole-scene QP may run (see :attr:`grouped`).
+        self.scene = IkProblem(
+            model,
+            self.qpos_adr,
+            self.dof_adr,
+            sites,
+            hull_geoms,
+            self.tuning,
+            collision=not grouped,
+        )
         #: Whether :meth:`filter` tries the closed form before the whole-scene QP.
         self.fast_path = fast_path
         self.scene.configuration.update(self.scene.q)
+        self._hull_radius = model.geom_size[np.asarray(hull_geoms, dtype=int), 0].copy()
+        self._hull_geoms = np.asarray(hull_geoms, dtype=np.intp)
+        # Robots removed from the scene by a fault.
+        self._removed = np.zeros(len(self.qpos_adr), dtype=bool)
+        self._build_closed_form()
+        self._grouped = False
+        self.grouped = grouped
+        #: Ticks solved by the closed form alone, and ticks that needed mink's QP (whole scene,
+        #: or at least one group), since construction.
+        self.fast_solves = self.qp_solves = 0
+
+    @property
+    def grouped(self) -> bool:
+        """Whether :meth:`filter` solves per group (possible only where the closed form is).
+
+        Setting it off on a layer built grouped builds the whole-scene QP's collision limit
+        (and the closed form's pairs from it) first.
+        """
+        return self._grouped
+
+    @grouped.setter
+    def grouped(self, value: bool) -> None:
+        self._grouped = value and self._groups is not None
+        if not self._grouped and self.scene.built_limits[2] is None and len(self.qpos_adr) > 1:
+            self.scene.add_collision_limit(self._model, self._hull_geoms, self.tuning)
+            self._build_closed_form()
+            self._drop_pairs()
+
+    def _build_closed_form(self) -> None:
+        """The closed form over the scene's tasks and limits (its pairs are the collision
+        limit's, none without it), and the grouped path built from its arrays."""
         self._separable = SeparableStep.build(
-            model,
+            self._model,
             self.scene.configuration.data,
             qpos_adr=self.qpos_adr,
             dof_adr=self.dof_adr,
             site_ids=self.scene.site_ids,
-            hull_geoms=hull_geoms,
+            hull_geoms=self._hull_geoms,
             tasks=self.scene.tasks,
             limits=self.scene.built_limits,
             tuning=self.tuning,
         )
-        self._hull_radius = model.geom_size[np.asarray(hull_geoms, dtype=int), 0].copy()
-        # The largest centre distance of a pair in range [m].
-        self._reach = float(
-            2 * self._hull_radius.max() + self.tuning.detection_distance + SeparableStep.RANGE_SLACK
+        separable = self._separable
+        # The closed form's own pairs, all (a fault's removal drops some, reset restores).
+        self._all_pairs = (
+            None if separable is None else (separable.first, separable.second, separable.radius_sum)
         )
-        self._group_qp = self._make_group_qp()
-        self._init_removal(hull_geoms)
-        # The pairs whose rows the last grouped tick's solution meets with equality (or
-        # fails); the next tick starts from their groups. Shape (m, 2) int.
-        self._tight_pairs = np.zeros((0, 2), dtype=np.intp)
-        #: Whether :meth:`filter` solves per group (possible only where the closed form is).
-        self.grouped = grouped and self._group_qp is not None
-        #: Ticks solved by the closed form alone, and ticks that needed mink's QP (whole scene,
-        #: or at least one group), since construction; group QPs solved, and the largest group.
-        self.fast_solves = self.qp_solves = self.group_solves = self.largest_group = 0
+        self._groups = (
+            None if separable is None else GroupedSolver(separable, self._hull_radius, self.tuning)
+        )
 
     @classmethod
     def for_world(
@@ -180,6 +216,16 @@ class MinkSafety(ReferenceFilter):
         )
 
     @property
+    def group_solves(self) -> int:
+        """Group QPs solved since construction (or since grouping was set off)."""
+        return 0 if self._groups is None else self._groups.group_solves
+
+    @property
+    def largest_group(self) -> int:
+        """The largest group solved since then (robots)."""
+        return 0 if self._groups is None else self._groups.largest_group
+
+    @property
     def configuration(self) -> mink.Configuration:
         """The whole scene's configuration."""
         return self.scene.configuration
@@ -209,15 +255,6 @@ class MinkSafety(ReferenceFilter):
     def detection_distance(self) -> float:
         """Gap between hull surfaces [m] within which a pair's constraint enters the QP."""
         return self.tuning.detection_distance
-
-    def _init_removal(self, hull_geoms: np.ndarray) -> None:
-        self._hull_geoms = np.asarray(hull_geoms, dtype=np.intp)
-        # Robots removed from the scene by a fault; and the closed form's own pairs, all.
-        self._removed = np.zeros(len(self.qpos_adr), dtype=bool)
-        separable = self._separable
-        self._all_pairs = (
-            None if separable is None else (separable.first, separable.second, separable.radius_sum)
-        )
 
     def reset(self) -> None:
         """Every robot takes part again: no pair's rows are dropped."""
@@ -296,87 +333,15 @@ class MinkSafety(ReferenceFilter):
         self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Velocity per robot, shape (n, 2) [m/s], and which robots' groups failed, shape (n,)
-        bool; see the class docstring."""
-        separable, n = self._separable, len(positions)
-        assert separable is not None
-        step, trusted = separable.steps(positions, targets, alpha)
-        v = step / self.dt
-        pairs = pairs_within(positions, self._reach)
-        if self._removed.any():  # robots removed by a fault have no rows
-            pairs = pairs[~self._removed[pairs].any(axis=1)]
-        first, second = pairs[:, 0], pairs[:, 1]
-        radius_sum = self._hull_radius[first] + self._hull_radius[second]
-        # Start from the groups of last tick's tight rows, which are nearly this tick's.
-        labels = merge_groups(np.arange(n), self._tight_pairs)
-        held = np.zeros(n, dtype=bool)
-        # A robot whose closed form cannot be trusted is solved by the QP, which reports why;
-        # robots of a seeded group are solved together.
-        pending = np.flatnonzero(~trusted | (np.bincount(labels, minlength=n)[labels] > 1))
-        solves = self.group_solves
-        while True:
-            # Pending groups are solved before any row between groups is checked.
-            joined = pairs[:0]
-            if not len(pending):
-                cross = np.flatnonzero(labels[first] != labels[second])
-                binds = separable.binding(
-                    positions, step, first[cross], second[cross], radius_sum[cross]
-                )
-                joined = pairs[cross[binds]]
-                if not len(joined):
-                    break
-            labels = merge_groups(labels, joined)
-            groups = np.unique(labels[np.concatenate([joined.ravel(), pending])])
-            pending = pending[:0]
-            for members, inside in zip(
-                members_by_group(labels, groups), pairs_by_group(labels, pairs, groups), strict=True
-            ):
-                v[members], held[members] = self._solve_group(
-                    members, inside, positions, targets, alpha
-                )
-                step[members] = np.where(held[members, None], 0.0, v[members] * self.dt)
-        self._tight_pairs = pairs[separable.binding(positions, step, first, second, radius_sum)]
-        if solves == self.group_solves:
+        bool; see :mod:`~masnet_mj.safety.grouped`."""
+        assert self._groups is not None
+        solves = self._groups.group_solves
+        v, held = self._groups.solve(positions, targets, alpha, self._removed)
+        if solves == self._groups.group_solves:
             self.fast_solves += 1
         else:
             self.qp_solves += 1
         return v, held
-
-    def _solve_group(
-        self,
-        members: np.ndarray,
-        pairs: np.ndarray,
-        positions: np.ndarray,
-        targets: np.ndarray,
-        alpha: np.ndarray,
-    ) -> tuple[np.ndarray, bool]:
-        """One group's velocity, shape (k, 2) [m/s] (zero if failed), and whether it failed."""
-        assert self._group_qp is not None
-        self.group_solves += 1
-        self.largest_group = max(self.largest_group, len(members))
-        try:
-            v = self._group_qp.solve(members, pairs, positions, targets, alpha)
-        except (GroupQpError, ValueError, np.linalg.LinAlgError):
-            return np.zeros((len(members), 2)), True
-        if not np.all(np.isfinite(v)):
-            return np.zeros((len(members), 2)), True
-        return v, False
-
-    def _make_group_qp(self) -> GroupQp | None:
-        """The QP of any group, from the closed form's arrays (which are mink's); None where
-        the closed form does not apply."""
-        separable = self._separable
-        if separable is None:
-            return None
-        return GroupQp(
-            weight=separable.weight,
-            damping=DAMPING,
-            site_offset=separable.site_offset,
-            lower=separable.lower,
-            upper=separable.upper,
-            step_limit=separable.step_limit,
-            hull_radius=self._hull_radius,
-            tuning=self.tuning,
-        )
 
 
 def _ms_since(started: float) -> float:
