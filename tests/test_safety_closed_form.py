@@ -213,3 +213,98 @@ def test_closed_form_is_refused_when_mink_limits_differ_from_its_tuning(changed:
     assert build(layer.tuning) is not None
     other = dataclasses.replace(layer.tuning, **{changed: 1.5 * getattr(layer.tuning, changed)})
     assert build(other) is None
+
+
+# --------------------------------------------------------------------------------------------
+# solve()'s fused arithmetic is steps() and binding() bit for bit.
+
+
+def separate_solve(
+    step: SeparableStep, p: np.ndarray, targets: np.ndarray, alpha: np.ndarray
+) -> np.ndarray | None:
+    """solve() as steps() then binding() over every pair: the definition it must equal."""
+    dq, trusted = step.steps(p, targets, alpha)
+    if not trusted.all():
+        return None
+    if step.binding(p, dq, step.first, step.second).any():
+        return None
+    return dq / step.dt
+
+
+def twelve_robots(tuning: Tuning) -> SeparableStep:
+    n = 12
+    pairs = np.array([(a, b) for a in range(n) for b in range(a + 1, n)])
+    return SeparableStep(
+        site_offset=np.zeros((n, 2)),
+        weight=np.ones((n, 2)),
+        lower=np.full((n, 2), ROBOT_RADIUS),
+        upper=np.full((n, 2), 1.0 - ROBOT_RADIUS),
+        step_limit=np.full((n, 2), tuning.max_speed * tuning.dt),
+        pairs=pairs,
+        radius_sum=np.full(len(pairs), HULL_DIAMETER),
+        tuning=tuning,
+    )
+
+
+@pytest.mark.parametrize("case", ["spread", "packed", "walls", "non-finite", "overflow"])
+def test_solve_is_steps_then_binding_bit_for_bit(case: str) -> None:
+    t = SHIPPED_TUNING
+    step = twelve_robots(t)
+    rng = np.random.default_rng(7)
+    outcomes = set()
+    for _ in range(300):
+        packed = case == "packed"
+        p = random_layout(rng, 12, 0.25 if packed else 0.96, 0.0 if packed else 0.05)
+        targets = p + rng.normal(0.0, 0.02 if case != "walls" else 0.5, p.shape)
+        if case == "walls":  # some robots just beyond their range: an empty box, untrusted
+            p[rng.integers(0, 12), rng.integers(0, 2)] = rng.uniform(0.0, 0.0205)
+        if case == "non-finite":
+            targets[rng.integers(0, 12), rng.integers(0, 2)] = rng.choice([np.nan, np.inf])
+        gains = rng.choice([1.0, 0.3], 12)
+        if case == "overflow":  # finite steps whose sum overflows: the sum test must not decide
+            targets[:] = 1.7e308
+            gains[:] = 1e6  # alpha near 1
+        alpha = t.approach_fraction(gains)
+        with np.errstate(over="ignore"):  # the overflowing sum, as in a run (see Simulation)
+            if case == "overflow":
+                assert np.isinf((step.task_scale * alpha[:, None] * (targets - p)).sum())
+            expected = separate_solve(step, p, targets, alpha)
+            got_both = (step.solve(p, targets, alpha), step.solve_gains(p, targets, gains))
+        for got in got_both:
+            assert (got is None) == (expected is None)
+            if expected is not None:
+                assert got is not None
+                assert got.tobytes() == expected.tobytes()
+        outcomes.add(expected is None)
+    if case in ("spread", "overflow"):
+        assert False in outcomes
+    elif case == "non-finite":
+        assert outcomes == {True}
+    else:
+        assert outcomes == {False, True}  # both kinds of tick were compared
+
+
+def test_solve_gains_follows_the_gains_values_not_the_array() -> None:
+    t = SHIPPED_TUNING
+    step = two_robots(t)
+    p = np.array([[0.2, 0.2], [0.8, 0.8]])
+    targets = p + 0.001
+    gains = np.ones(2)
+    first = step.solve_gains(p, targets, gains)
+    gains[1] = 0.3  # the same array, new values: alpha is computed again
+    second = step.solve_gains(p, targets, gains)
+    assert first is not None and second is not None
+    expected = step.solve(p, targets, t.approach_fraction(np.array([1.0, 0.3])))
+    assert expected is not None
+    assert second.tobytes() == expected.tobytes() != first.tobytes()
+
+
+def test_fast_range_test_follows_replaced_radius_sums() -> None:
+    t = SHIPPED_TUNING
+    step = two_robots(t)
+    p = np.array([[0.3, 0.5], [0.5, 0.5]])  # 0.2 apart: out of range of hulls 0.04 across
+    targets = p[::-1].copy()  # heading into each other
+    alpha = t.approach_fraction(np.ones(2))
+    assert step.solve(p, targets, alpha) is not None
+    step.radius_sum = np.array([0.18])  # as MinkSafety replaces it: now the pair is in range
+    assert step.solve(p, targets, alpha) is None

@@ -7,6 +7,7 @@ a real run (tests/test_safety_closed_form.py).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import mink
@@ -95,6 +96,13 @@ class SeparableStep:
         self.upper_scaled = tuning.configuration_gain * upper
         self.row_scale = tuning.collision_gain / tuning.dt
         self.detection_distance = tuning.detection_distance
+        self.tuning = tuning
+        # solve_gains' caches: alpha and task_scale * alpha[:, None] of the last gains, and the
+        # farthest reach of a pair of the last radius_sum (see _far).
+        self._gains_key: tuple[str, tuple[int, ...], bytes] | None = None
+        self._alpha = self._task_gain = np.zeros(0)
+        self._far_of: np.ndarray | None = None
+        self._far = 0.0
 
     @classmethod
     def build(
@@ -173,14 +181,83 @@ class SeparableStep:
             form is not the QP's optimum (or cannot be trusted: non-finite input, a box that is
             empty, hulls that overlap).
         """
-        # About 25 numpy calls on (n, 2) arrays, each costing its call overhead more than its
-        # arithmetic: constants are folded in __init__ and pair rows are formed only in range.
-        step, trusted = self.steps(positions, targets, alpha)
-        if not trusted.all():
-            return None
-        if len(self.first) and self.binding(positions, step, self.first, self.second).any():
+        return self._solve(positions, targets, alpha, self.task_scale * alpha[:, None])
+
+    def solve_gains(
+        self, positions: np.ndarray, targets: np.ndarray, gains: np.ndarray
+    ) -> np.ndarray | None:
+        """:meth:`solve` with alpha = ``tuning.approach_fraction(gains)``, as
+        :class:`~masnet_mj.safety.mink_layer.MinkSafety` calls it every tick.
+
+        alpha and ``task_scale * alpha[:, None]`` are kept from the last call while the gains
+        are the same (same dtype, shape and bytes: the same floats in, the same floats out),
+        which under CVT is every tick.
+
+        Args:
+            positions: Robot positions p. Shape (n, 2) [m].
+            targets: The tasks' targets. Shape (n, 2) [m].
+            gains: The policy's factor on kp per robot. Shape (n,).
+        """
+        gains = np.asarray(gains)
+        key = (gains.dtype.str, gains.shape, gains.tobytes())
+        if key != self._gains_key:
+            self._alpha = self.tuning.approach_fraction(gains)
+            self._task_gain = self.task_scale * self._alpha[:, None]
+            self._gains_key = key
+        return self._solve(positions, targets, self._alpha, self._task_gain)
+
+    def _solve(
+        self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray, task_gain: np.ndarray
+    ) -> np.ndarray | None:
+        """:meth:`solve`, given ``task_gain = task_scale * alpha[:, None]``.
+
+        The same arithmetic as :meth:`steps` and :meth:`binding`, in fewer numpy calls (each
+        costs more in call overhead than in arithmetic here): the trust test and the range
+        test over all pairs at once, each a sufficient condition; where one fails, steps()
+        and binding() decide as before.
+        """
+        step = task_gain * (targets - positions - self.site_offset)
+        scaled = self.configuration_gain * positions
+        lo = np.maximum(self.lowest_step, self.lower_scaled - scaled)
+        hi = np.minimum(self.step_limit, self.upper_scaled - scaled)
+        # steps() trusts every robot iff every step is finite and lo <= hi everywhere; a
+        # finite sum has finite terms (one that overflows only sends us to steps()).
+        if not (math.isfinite(step.sum()) and (lo <= hi).all()):
+            step, trusted = self.steps(positions, targets, alpha)
+            if not trusted.all():
+                return None
+        else:
+            # np.clip(step, lo, hi) with lo <= hi: max then min, the same floats.
+            step = np.minimum(np.maximum(step, lo), hi)
+        if len(self.first) and self._any_binds(positions, step):
             return None
         return step / self.dt
+
+    def _any_binds(self, positions: np.ndarray, step: np.ndarray) -> bool:
+        """``binding(positions, step, first, second).any()``, deciding most ticks from the
+        smallest centre distance alone.
+
+        binding() takes a pair as in range when its centre distance sqrt(offset . offset) is
+        below radius_sum + detection_distance + RANGE_SLACK. sqrt is correctly rounded and
+        monotone, so the smallest of those distances is sqrt of the smallest offset . offset
+        (the same einsum); when it is not below the largest such bound, no pair is in range
+        and no row binds. Otherwise (and for a NaN) binding() decides.
+        """
+        offset = positions.take(self.second, axis=0) - positions.take(self.first, axis=0)
+        if math.sqrt(np.einsum("ij,ij->i", offset, offset).min()) >= self._far_reach():
+            return False
+        return bool(self.binding(positions, step, self.first, self.second).any())
+
+    def _far_reach(self) -> float:
+        """The largest centre distance at which binding() takes one of this step's pairs as in
+        range: the same sum it forms, per pair; kept while ``radius_sum`` is the same array
+        (MinkSafety replaces it, never writes into it, when a fault removes a robot)."""
+        if self._far_of is not self.radius_sum:
+            self._far = float(
+                (self.radius_sum + self.detection_distance + self.RANGE_SLACK).max(initial=0.0)
+            )
+            self._far_of = self.radius_sum
+        return self._far
 
     def steps(
         self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray

@@ -269,7 +269,8 @@ class MinkSafety(ReferenceFilter):
                 solve_ms=_ms_since(started),
             )
         if self.fast_path and self._separable is not None:
-            fast = self._separable.solve(positions, targets, self.approach_fraction(gains))
+            # alpha = approach_fraction(gains), kept while the gains stay the same.
+            fast = self._separable.solve_gains(positions, targets, gains)
             if fast is not None:
                 self.fast_solves += 1
                 return Reference(
