@@ -9,6 +9,8 @@ assignment equals the brute-force rule exactly. Plain numpy and scipy.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from masnet_mj.partition.cells import Partition, centroids_from_moments
@@ -31,6 +33,8 @@ _MOMENT_COLUMNS = np.arange(_N_MOMENTS)
 # With one region, the due sensors are looked for among the candidates of a scan that reached
 # this many ticks' spending ahead (at the last tick's rate); see PartitionTracker._due.
 _HORIZON_TICKS = 4.0
+# Up to this many robots the two largest steps are found by sorting a Python list.
+_FEW_ROBOTS = 64
 
 
 class PartitionTracker:
@@ -146,14 +150,19 @@ class PartitionTracker:
             new = self._decide(undecided, robots)
         else:
             new = self._decide_by_pairs(undecided, robots)
-        old = self.assignment[undecided]
-        moved = (new != old).nonzero()[0]
-        if len(moved):
+        old = self.assignment.take(undecided)
+        moved = new != old
+        # (compress on a boolean mask: the entries [moved], at less call overhead.)
+        changed = undecided.compress(moved)
+        if len(changed):
+            old, new = old.compress(moved), new.compress(moved)
             # Copy on write: the partition handed out last tick keeps its assignment.
-            self.assignment = self.assignment.copy()
-            self.assignment[undecided[moved]] = new[moved]
-            self.assignment.flags.writeable = False
-        return undecided[moved], old[moved], new[moved]
+            assignment = self.assignment.copy()
+            assignment.put(changed, new)
+            assignment.flags.writeable = False
+            self.assignment = assignment
+            return changed, old, new
+        return changed, changed, changed
 
     def _update_moments(
         self,
@@ -183,10 +192,11 @@ class PartitionTracker:
         else:
             self.moments += _cell_moves(old, new, weights, n)
         # A cell left without a positive reading has exactly zero mass, whatever the rounding
-        # of the subtractions left, as the stateless partition has.
-        emptied = self.moments[:, 4] == 0.0
-        if emptied.any():
-            self.moments[emptied] = 0.0
+        # of the subtractions left, as the stateless partition has. (all() of the count column
+        # is False exactly when one count == 0.0: a NaN count is true, as NaN == 0.0 is False.)
+        counts = self.moments[:, 4]
+        if not counts.all():
+            self.moments[counts == 0.0] = 0.0
 
     def _start(self, robots: np.ndarray) -> None:
         """Budgets and regions for a new set of robots; every sensor undecided."""
@@ -207,6 +217,14 @@ class PartitionTracker:
         regions = self._regions
         step = robots - previous
         step *= step
+        if regions.count == 1 and self._pairs is None and len(step) <= _FEW_ROBOTS:
+            # Few robots: the same sums (sum over an axis of length 2 is x + y) and the same
+            # correctly rounded square roots, by math.sqrt, and the budget's one addition, in
+            # Python floats rather than numpy calls.
+            spent = _two_largest_sum_py([math.sqrt(d) for d in step.sum(axis=1).tolist()])
+            budget = float(self._budget[0]) + spent
+            self._budget[0] = budget
+            return self._due(budget + self._tol, spent)
         moves = np.sqrt(step[:, 0] + step[:, 1])
         if regions.count == 1:
             spent = _two_largest_sum(moves)
@@ -235,7 +253,7 @@ class PartitionTracker:
             self._horizon = limit + _HORIZON_TICKS * spent
             self._candidates = (self._key <= self._horizon).nonzero()[0]
         candidates = self._candidates
-        return candidates[self._key.take(candidates) <= limit]
+        return candidates.compress(self._key.take(candidates) <= limit)
 
     def _decide(self, undecided: np.ndarray, robots: np.ndarray) -> np.ndarray:
         """Nearest robot of these sensors by the brute-force rule; store their keys."""
@@ -256,7 +274,7 @@ class PartitionTracker:
         """Keys of these sensors; ``their_regions``: ``regions.of_sensor[sensors]`` if known."""
         regions = self._regions
         if regions.count == 1:
-            self._key[sensors] = margin + self._budget[0]
+            self._key.put(sensors, margin + self._budget[0])
         else:
             margin = np.minimum(margin, regions.reach - nearest)
             if their_regions is None:
@@ -340,10 +358,17 @@ class PartitionTracker:
 def _two_largest_sum(values: np.ndarray) -> float:
     if len(values) < 2:
         return float(values.sum())
-    if len(values) <= 64:  # for a few robots, Python beats a numpy partition's fixed overhead
-        first, second = sorted(values.tolist())[-2:]
-        return first + second
+    if len(values) <= _FEW_ROBOTS:  # for a few robots, Python beats a numpy partition's overhead
+        return _two_largest_sum_py(values.tolist())
     return float(np.partition(values, -2)[-2:].sum())
+
+
+def _two_largest_sum_py(values: list[float]) -> float:
+    """_two_largest_sum of a list of Python floats, as it sums them."""
+    if len(values) < 2:
+        return float(np.sum(values))
+    first, second = sorted(values)[-2:]
+    return first + second
 
 
 def _cell_sums(assignment: np.ndarray, weights: np.ndarray, n: int) -> np.ndarray:
