@@ -51,7 +51,8 @@ def saturate(force: np.ndarray, limit: float) -> np.ndarray:
         Shape (n, 2) [N].
     """
     magnitude = np.abs(force)
-    if magnitude.max(initial=0.0) <= limit:
+    # (np.maximum.reduce: what ndarray.max calls, without its Python wrapper.)
+    if np.maximum.reduce(magnitude, axis=None, initial=0.0) <= limit:
         # No robot saturates (most ticks): every scale below is exactly 1.0 and the clip keeps
         # every component, so the force is returned as it is. (NaN fails the test.)
         return force

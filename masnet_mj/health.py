@@ -30,12 +30,17 @@ def _surely_sound(state: TickState, arena_size: float, hull_radius: float) -> bo
     terms (a sum that overflows only sends the state to the full check of :func:`_cause`).
     """
     p = state.positions
-    if p.size and not (p.min() >= -hull_radius and p.max() <= arena_size + hull_radius):
+    # (ufunc reduces over every axis: what ndarray.min, .max and .sum call, without their
+    # Python wrappers.)
+    low, high, add = np.minimum.reduce, np.maximum.reduce, np.add.reduce
+    if p.size and not (
+        low(p, axis=None) >= -hull_radius and high(p, axis=None) <= arena_size + hull_radius
+    ):
         return False
     total = (
-        state.velocities.sum()
-        + state.sources.sum()
-        + state.partition.masses.sum()
+        add(state.velocities, axis=None)
+        + add(state.sources, axis=None)
+        + add(state.partition.masses, axis=None)
         + state.h1
         + state.h2
         + state.mean_centroid_distance

@@ -44,14 +44,15 @@ def workload_imbalance(masses: np.ndarray) -> float:
     Args:
         masses: Workloads M_i. Shape (n,) [density m^2].
     """
-    deviation = masses - masses.sum() / len(masses)
+    # (np.add.reduce: what ndarray.sum calls, without its Python wrapper; called every tick.)
+    deviation = masses - np.add.reduce(masses) / len(masses)
     return float(deviation @ deviation)
 
 
 def mean_centroid_distance(robots: np.ndarray, centroids: np.ndarray) -> float:
     """Mean of |p_i* - p_i| over the robots (the paper's Fig. 2) [m]."""
     d = centroids - robots
-    return float(np.hypot(d[:, 0], d[:, 1]).sum()) / len(d)
+    return float(np.add.reduce(np.hypot(d[:, 0], d[:, 1]))) / len(d)
 
 
 def min_pair_distance(robots: np.ndarray) -> float:
@@ -74,7 +75,7 @@ def min_pair_distance(robots: np.ndarray) -> float:
     d2 += _self_pairs(n)  # a robot is no pair with itself: inf on the diagonal, 0 elsewhere
     # math.sqrt and np.sqrt are both correctly rounded: the same float, without numpy's
     # per-call overhead.
-    return math.sqrt(d2.min())
+    return math.sqrt(np.minimum.reduce(d2, axis=None))
 
 
 @functools.lru_cache(maxsize=8)

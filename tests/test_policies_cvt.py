@@ -45,3 +45,22 @@ def test_exact_policy_targets_lie_in_their_own_cells(scenario_dir):
     # and close to the sensed centroids (the sensors sample the same density)
     sensed = _observation(scenario, robots).partition.centroids
     assert np.max(np.linalg.norm(decision.targets.positions - sensed, axis=1)) < 0.01
+
+
+def test_cvt_policy_targets_equal_cvt_targets_and_share_only_read_only_columns(scenario_dir):
+    from masnet_mj.policies import cvt_targets
+
+    scenario = load_scenario(scenario_dir / "paper-static-cvt.toml")
+    policy = make_policy(scenario)
+    robots = np.random.default_rng(4).uniform(0.1, 0.9, (12, 2))
+    observation = _observation(scenario, robots)
+    first = policy.decide(observation, np.random.default_rng(0)).targets
+    second = policy.decide(observation, np.random.default_rng(0)).targets
+    expected = cvt_targets(observation.partition.centroids)
+    for got, want in zip(first, expected, strict=True):
+        assert got.dtype == want.dtype and got.shape == want.shape
+        np.testing.assert_array_equal(got, want)
+    assert first.positions is not observation.partition.centroids  # a copy, as cvt_targets
+    assert first.positions is not second.positions
+    for column in (first.gains, first.modes, first.leaders):
+        assert not column.flags.writeable

@@ -76,7 +76,7 @@ def centroids_from_moments(
         Centroids, a new array. Shape (n, 2) [m].
     """
     has_mass = masses > 0.0
-    if has_mass.all():
+    if np.logical_and.reduce(has_mass):  # has_mass.all(), without its Python wrapper
         # Every cell has mass (most ticks): the same divisions and additions as below, on
         # whole arrays rather than through boolean indices.
         centroids = moments / masses[:, None]

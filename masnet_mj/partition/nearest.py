@@ -133,11 +133,12 @@ def _nearest_two_brute_force(
     d2 *= d2
     dy *= dy
     d2 += dy
-    smallest = d2.min(axis=0)  # each column's d2[best], NaN where argmin takes a NaN
+    # (np.minimum.reduce is what ndarray.min calls, without its Python wrapper.)
+    smallest = np.minimum.reduce(d2, axis=0)  # each column's d2[best], NaN where argmin has one
     best = _first_minimum(d2, smallest)
     nearest = np.sqrt(smallest)
     d2[best, _COLUMNS[: len(sx)]] = np.inf
-    return best, np.sqrt(d2.min(axis=0)) - nearest, nearest
+    return best, np.sqrt(np.minimum.reduce(d2, axis=0)) - nearest, nearest
 
 
 def _first_minimum(d2: np.ndarray, smallest: np.ndarray) -> np.ndarray:

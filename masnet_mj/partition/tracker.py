@@ -195,7 +195,7 @@ class PartitionTracker:
         # of the subtractions left, as the stateless partition has. (all() of the count column
         # is False exactly when one count == 0.0: a NaN count is true, as NaN == 0.0 is False.)
         counts = self.moments[:, 4]
-        if not counts.all():
+        if not np.logical_and.reduce(counts):
             self.moments[counts == 0.0] = 0.0
 
     def _start(self, robots: np.ndarray) -> None:
@@ -221,7 +221,9 @@ class PartitionTracker:
             # Few robots: the same sums (sum over an axis of length 2 is x + y) and the same
             # correctly rounded square roots, by math.sqrt, and the budget's one addition, in
             # Python floats rather than numpy calls.
-            spent = _two_largest_sum_py([math.sqrt(d) for d in step.sum(axis=1).tolist()])
+            spent = _two_largest_sum_py(
+                [math.sqrt(d) for d in np.add.reduce(step, axis=1).tolist()]
+            )
             budget = float(self._budget[0]) + spent
             self._budget[0] = budget
             return self._due(budget + self._tol, spent)
@@ -333,7 +335,8 @@ class PartitionTracker:
         m = self.moments
         p = robots - self.origin
         s1 = m[:, 1:3]
-        total = m[:, 3].sum() - 2.0 * np.vdot(p, s1) + np.vdot(p, p * m[:, 0:1])
+        # (np.add.reduce: what ndarray.sum calls, without its Python wrapper.)
+        total = np.add.reduce(m[:, 3]) - 2.0 * np.vdot(p, s1) + np.vdot(p, p * m[:, 0:1])
         return float(total) * self.cell_area
 
     def _moment_weights(self, readings: np.ndarray) -> np.ndarray:

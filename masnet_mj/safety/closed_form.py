@@ -222,7 +222,12 @@ class SeparableStep:
         hi = np.minimum(self.step_limit, self.upper_scaled - scaled)
         # steps() trusts every robot iff every step is finite and lo <= hi everywhere; a
         # finite sum has finite terms (one that overflows only sends us to steps()).
-        if not (math.isfinite(step.sum()) and (lo <= hi).all()):
+        # (ufunc reduces over every axis: what ndarray.sum and .all call, without their Python
+        # wrappers.)
+        if not (
+            math.isfinite(np.add.reduce(step, axis=None))
+            and np.logical_and.reduce(lo <= hi, axis=None)
+        ):
             step, trusted = self.steps(positions, targets, alpha)
             if not trusted.all():
                 return None
@@ -244,7 +249,7 @@ class SeparableStep:
         and no row binds. Otherwise (and for a NaN) binding() decides.
         """
         offset = positions.take(self.second, axis=0) - positions.take(self.first, axis=0)
-        if math.sqrt(np.einsum("ij,ij->i", offset, offset).min()) >= self._far_reach():
+        if math.sqrt(np.minimum.reduce(np.einsum("ij,ij->i", offset, offset))) >= self._far_reach():
             return False
         return bool(self.binding(positions, step, self.first, self.second).any())
 
