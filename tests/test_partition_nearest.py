@@ -60,12 +60,14 @@ def test_grid_of_coincident_distances_matches_brute_force(spacing):
     np.testing.assert_array_equal(tracker.update(robots).assignment, brute)  # ties re-decided
 
 
+@pytest.mark.parametrize("columns", (300, 2000))  # 300: just above _FEW_COLUMNS
 @pytest.mark.parametrize("rows", (2, 12, 32, 255))
-def test_first_minimum_is_argmin_with_ties_inf_and_nan(rows):
-    from masnet_mj.partition.nearest import _first_minimum
+def test_first_minimum_is_argmin_with_ties_inf_and_nan(rows, columns):
+    from masnet_mj.partition.nearest import _FEW_COLUMNS, _first_minimum
 
+    assert _FEW_COLUMNS <= 300
     rng = np.random.default_rng(rows)
-    d2 = rng.integers(0, 3, (rows, 2000)).astype(float)  # many ties in every column
+    d2 = rng.integers(0, 3, (rows, columns)).astype(float)  # many ties in every column
     d2[:, 5] = np.inf
     np.testing.assert_array_equal(_first_minimum(d2, d2.min(axis=0)), d2.argmin(axis=0))
     d2[rows - 1, 9] = np.nan  # argmin takes the first NaN

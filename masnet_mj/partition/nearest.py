@@ -21,8 +21,9 @@ TIE_RTOL = 1e-9
 BRUTE_FORCE_MAX_ROBOTS = 32
 # Sensors per broadcast block of the brute force: bounds the (block, n) scratch arrays.
 _BLOCK = 8192
-# From this many sensors on, _first_minimum beats numpy's argmin along axis 0 (measured).
-_FEW_COLUMNS = 512
+# From this many sensors on, _first_minimum beats numpy's argmin along axis 0 (measured with
+# 12 robots: they cross near 300 columns).
+_FEW_COLUMNS = 256
 _DESCENDING_WEIGHTS = np.arange(255, 0, -1, dtype=np.uint8)
 _COLUMNS = np.arange(_BLOCK)  # column indices of a brute-force block (at most _BLOCK sensors)
 
@@ -157,8 +158,9 @@ def _first_minimum(d2: np.ndarray, smallest: np.ndarray) -> np.ndarray:
     if k < _FEW_COLUMNS or n > 255:
         return d2.argmin(axis=0)
     minima = (d2 == smallest).view(np.uint8)
-    weight = n - (minima * _DESCENDING_WEIGHTS[-n:, None]).max(axis=0).astype(np.intp)
-    if weight.max() >= n:  # a column without a minimum: NaN
+    np.multiply(minima, _DESCENDING_WEIGHTS[-n:, None], out=minima)  # in place: no temporary
+    weight = n - np.maximum.reduce(minima, axis=0).astype(np.intp)
+    if np.maximum.reduce(weight) >= n:  # a column without a minimum: NaN
         return d2.argmin(axis=0)
     return weight
 
