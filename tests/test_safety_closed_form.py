@@ -308,3 +308,29 @@ def test_fast_range_test_follows_replaced_radius_sums() -> None:
     assert step.solve(p, targets, alpha) is not None
     step.radius_sum = np.array([0.18])  # as MinkSafety replaces it: now the pair is in range
     assert step.solve(p, targets, alpha) is None
+
+
+def test_solve_at_the_edges_of_the_band_where_range_ends_cannot_bind() -> None:
+    # Robots on either side of the band's bounds (a few ulps and a few steps), pushed out
+    # toward their range ends: inside, the fast box must be steps()'s box, bit for bit.
+    t = SHIPPED_TUNING
+    step = twelve_robots(t)
+    gain = t.configuration_gain
+    inside = [0, 0]
+    for bound, outward in ((step._inner_low, -1.0), (step._inner_high, 1.0)):
+        for shift in (-3e-3, -1e-11, -1e-13, 0.0, 1e-13, 1e-11, 3e-3):
+            p = np.array([(x, y) for y in (0.35, 0.5, 0.65) for x in (0.3, 0.43, 0.56, 0.69)])
+            p[0, 0] = p[1, 1] = bound / gain * (1.0 + shift)
+            targets = p.copy()
+            targets[0, 0] += outward
+            targets[1, 1] += outward
+            alpha = t.approach_fraction(np.ones(12))
+            expected = separate_solve(step, p, targets, alpha)
+            got = step.solve(p, targets, alpha)
+            assert expected is not None and got is not None
+            assert got.tobytes() == expected.tobytes()
+            scaled = gain * p
+            inside[outward > 0] += bool(
+                scaled.min() >= step._inner_low and scaled.max() <= step._inner_high
+            )
+    assert inside[0] > 0 and inside[1] > 0  # the fast box was taken at both ends

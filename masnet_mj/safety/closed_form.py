@@ -94,11 +94,13 @@ class SeparableStep:
         self.lowest_step = -step_limit
         self.lower_scaled = tuning.configuration_gain * lower
         self.upper_scaled = tuning.configuration_gain * upper
+        self._inner_low, self._inner_high = _inner_band(
+            self.lower_scaled, self.upper_scaled, step_limit
+        )
         self.row_scale = tuning.collision_gain / tuning.dt
         self.detection_distance = tuning.detection_distance
         self.tuning = tuning
-        # solve_gains' caches: alpha and task_scale * alpha[:, None] of the last gains, and the
-        # farthest reach of a pair of the last radius_sum (see _far).
+        # Caches of solve_gains (the last gains' alpha) and _any_binds (of the last radius_sum).
         self._gains_key: tuple[str, tuple[int, ...], bytes] | None = None
         self._alpha = self._task_gain = np.zeros(0)
         self._far_of: np.ndarray | None = None
@@ -186,18 +188,9 @@ class SeparableStep:
     def solve_gains(
         self, positions: np.ndarray, targets: np.ndarray, gains: np.ndarray
     ) -> np.ndarray | None:
-        """:meth:`solve` with alpha = ``tuning.approach_fraction(gains)``, as
-        :class:`~masnet_mj.safety.mink_layer.MinkSafety` calls it every tick.
-
-        alpha and ``task_scale * alpha[:, None]`` are kept from the last call while the gains
-        are the same (same dtype, shape and bytes: the same floats in, the same floats out),
-        which under CVT is every tick.
-
-        Args:
-            positions: Robot positions p. Shape (n, 2) [m].
-            targets: The tasks' targets. Shape (n, 2) [m].
-            gains: The policy's factor on kp per robot. Shape (n,).
-        """
+        """:meth:`solve` with alpha = ``tuning.approach_fraction(gains)`` (gains: the policy's
+        factor on kp per robot, shape (n,)). alpha and ``task_scale * alpha[:, None]`` are kept
+        while the gains are the same floats (dtype, shape and bytes), under CVT every tick."""
         gains = np.asarray(gains)
         key = (gains.dtype.str, gains.shape, gains.tobytes())
         if key != self._gains_key:
@@ -209,25 +202,28 @@ class SeparableStep:
     def _solve(
         self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray, task_gain: np.ndarray
     ) -> np.ndarray | None:
-        """:meth:`solve`, given ``task_gain = task_scale * alpha[:, None]``.
-
-        The same arithmetic as :meth:`steps` and :meth:`binding`, in fewer numpy calls (each
-        costs more in call overhead than in arithmetic here): the trust test and the range
-        test over all pairs at once, each a sufficient condition; where one fails, steps()
-        and binding() decide as before.
-        """
+        """:meth:`solve` given ``task_gain = task_scale * alpha[:, None]``: the arithmetic of
+        steps() and binding() in fewer numpy calls (each costs more in overhead than in
+        arithmetic here), with whole-array tests that are sufficient conditions; where one
+        fails, steps() and binding() decide."""
         step = task_gain * (targets - positions - self.site_offset)
         scaled = self.configuration_gain * positions
-        lo = np.maximum(self.lowest_step, self.lower_scaled - scaled)
-        hi = np.minimum(self.step_limit, self.upper_scaled - scaled)
+        # (ufunc reduces over every axis: what ndarray.min, .max, .sum and .all call, without
+        # their Python wrappers.)
+        if (
+            np.minimum.reduce(scaled, axis=None) >= self._inner_low
+            and np.maximum.reduce(scaled, axis=None) <= self._inner_high
+        ):
+            # Every robot inside the band where no range end is within a step (see
+            # _inner_band): steps()'s lo and hi are exactly the velocity box, and lo < hi.
+            lo, hi, box = self.lowest_step, self.step_limit, True
+        else:
+            lo = np.maximum(self.lowest_step, self.lower_scaled - scaled)
+            hi = np.minimum(self.step_limit, self.upper_scaled - scaled)
+            box = np.logical_and.reduce(lo <= hi, axis=None)
         # steps() trusts every robot iff every step is finite and lo <= hi everywhere; a
         # finite sum has finite terms (one that overflows only sends us to steps()).
-        # (ufunc reduces over every axis: what ndarray.sum and .all call, without their Python
-        # wrappers.)
-        if not (
-            math.isfinite(np.add.reduce(step, axis=None))
-            and np.logical_and.reduce(lo <= hi, axis=None)
-        ):
+        if not (math.isfinite(np.add.reduce(step, axis=None)) and box):
             step, trusted = self.steps(positions, targets, alpha)
             if not trusted.all():
                 return None
@@ -239,30 +235,18 @@ class SeparableStep:
         return step / self.dt
 
     def _any_binds(self, positions: np.ndarray, step: np.ndarray) -> bool:
-        """``binding(positions, step, first, second).any()``, deciding most ticks from the
-        smallest centre distance alone.
-
-        binding() takes a pair as in range when its centre distance sqrt(offset . offset) is
-        below radius_sum + detection_distance + RANGE_SLACK. sqrt is correctly rounded and
-        monotone, so the smallest of those distances is sqrt of the smallest offset . offset
-        (the same einsum); when it is not below the largest such bound, no pair is in range
-        and no row binds. Otherwise (and for a NaN) binding() decides.
-        """
+        """``binding(positions, step, first, second).any()``. binding() takes a pair as in
+        range when sqrt(offset . offset) < radius_sum + detection_distance + RANGE_SLACK; sqrt
+        is correctly rounded and monotone, so when sqrt of the smallest offset . offset (the
+        same einsum) is not below the largest bound, no pair is in range and none binds.
+        Otherwise (and for a NaN) binding() decides."""
+        if self._far_of is not self.radius_sum:  # MinkSafety replaces it, never writes into it
+            self._far = float(np.max(self.radius_sum + self.detection_distance + self.RANGE_SLACK))
+            self._far_of = self.radius_sum
         offset = positions.take(self.second, axis=0) - positions.take(self.first, axis=0)
-        if math.sqrt(np.minimum.reduce(np.einsum("ij,ij->i", offset, offset))) >= self._far_reach():
+        if math.sqrt(np.minimum.reduce(np.einsum("ij,ij->i", offset, offset))) >= self._far:
             return False
         return bool(self.binding(positions, step, self.first, self.second).any())
-
-    def _far_reach(self) -> float:
-        """The largest centre distance at which binding() takes one of this step's pairs as in
-        range: the same sum it forms, per pair; kept while ``radius_sum`` is the same array
-        (MinkSafety replaces it, never writes into it, when a fault removes a robot)."""
-        if self._far_of is not self.radius_sum:
-            self._far = float(
-                (self.radius_sum + self.detection_distance + self.RANGE_SLACK).max(initial=0.0)
-            )
-            self._far_of = self.radius_sum
-        return self._far
 
     def steps(
         self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
@@ -332,6 +316,21 @@ class SeparableStep:
         room = np.maximum(self.row_scale * (gap - self.min_distance), 0.0)
         binds[near] = (gap <= 0.0) | (closing > room - self.ROW_SLACK)
         return binds
+
+
+def _inner_band(
+    lower_scaled: np.ndarray, upper_scaled: np.ndarray, step_limit: np.ndarray
+) -> tuple[float, float]:
+    """Bounds on ``scaled = configuration_gain * q`` within which steps()'s lo and hi are the
+    velocity box -L, L of every slide joint: scaled >= lower_scaled + L (in reals) gives
+    lower_scaled - scaled <= -L, rounded too (rounding is monotone), so the max is -L; likewise
+    above. Each bound is moved inward by 1e-12 (relative), far beyond the rounding of its sum.
+    Needs every L finite and positive (-L no signed zero, lo < hi), else the band is empty."""
+    if not (np.all(np.isfinite(step_limit)) and np.all(step_limit > 0.0)) or not step_limit.size:
+        return math.inf, -math.inf
+    low = float(np.max(lower_scaled + step_limit))
+    high = float(np.min(upper_scaled - step_limit))
+    return low + 1e-12 * (1.0 + abs(low)), high - 1e-12 * (1.0 + abs(high))
 
 
 def _kinematics_separate(
