@@ -55,6 +55,12 @@ def mean_centroid_distance(robots: np.ndarray, centroids: np.ndarray) -> float:
     return float(np.add.reduce(np.hypot(d[:, 0], d[:, 1]))) / len(d)
 
 
+def pairwise(n: int) -> bool:
+    """Whether :func:`min_pair_distance` of n robots takes every pair's x*x + y*y (no KD-tree):
+    then any computation of the same pairs' x*x + y*y, min, then sqrt, gives its float."""
+    return n <= _PAIRWISE_MAX_ROBOTS
+
+
 def min_pair_distance(robots: np.ndarray) -> float:
     """Smallest centre-to-centre distance between two robots [m]; inf with fewer than two.
 

@@ -224,6 +224,13 @@ class Simulation:
             part, h1, h2 = self._served(decision.served, positions, readings, episode)
         targets = decision.targets
         reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
+        # The safety layer's closed form may have measured every pair of these very positions
+        # with min_pair_distance's arithmetic (SeparableStep.closest): the same float, reused.
+        closest = getattr(self.safety, "last_closest", None)
+        if closest is not None and closest[0] is positions and metrics.pairwise(self.n):
+            min_pair_distance = closest[1]
+        else:
+            min_pair_distance = metrics.min_pair_distance(positions)
         return TickState(
             tick=tick,
             # tick / rate rather than the summed physics steps: exact, and the same on replay.
@@ -240,7 +247,7 @@ class Simulation:
             h1=h1,
             h2=h2,
             mean_centroid_distance=metrics.mean_centroid_distance(positions, part.centroids),
-            min_pair_distance=metrics.min_pair_distance(positions),
+            min_pair_distance=min_pair_distance,
             robot_contacts=world.contact_count,
             field=self.field_model.snapshot(sources, tick),
             arena_size=self.scenario.arena_size,

@@ -334,3 +334,23 @@ def test_solve_at_the_edges_of_the_band_where_range_ends_cannot_bind() -> None:
                 scaled.min() >= step._inner_low and scaled.max() <= step._inner_high
             )
     assert inside[0] > 0 and inside[1] > 0  # the fast box was taken at both ends
+
+
+def test_closest_is_min_pair_distance_only_while_the_pairs_are_every_pair() -> None:
+    from masnet_mj.metrics import min_pair_distance
+
+    t = SHIPPED_TUNING
+    step = twelve_robots(t)
+    rng = np.random.default_rng(11)
+    alpha = t.approach_fraction(np.ones(12))
+    for _ in range(200):
+        p = random_layout(rng, 12, 0.4, 0.0)
+        step.solve(p, p + rng.normal(0.0, 0.01, p.shape), alpha)
+        assert step.closest is not None and step.closest[0] is p
+        assert step.closest[1] == min_pair_distance(p)  # the same float, bit for bit
+    kept = step.first != 0  # robot 0 removed, as MinkSafety drops its pairs
+    step.first, step.second = step.first[kept], step.second[kept]
+    step.radius_sum = step.radius_sum[kept]
+    p = random_layout(rng, 12, 0.4, 0.0)
+    step.solve(p, p, alpha)
+    assert step.closest is None

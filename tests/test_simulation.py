@@ -118,3 +118,21 @@ def test_every_state_is_observed_once_and_only_the_last_is_final(scenario_dir):
     # the density is handed over once for static sources, and the cells on demand
     assert seen[0].field is not None and all(s.field is None for s in seen[1:])
     assert len(seen[-1].cells) == scenario.robots.count
+
+
+def test_min_pair_distance_reused_from_the_safety_layer_is_the_metric(scenario_dir):
+    from masnet_mj import metrics
+    from masnet_mj.scenario import load_scenario
+    from masnet_mj.simulation import Simulation
+
+    scenario = load_scenario(scenario_dir / "paper-static-cvt.toml", duration=6.0)
+    sim = Simulation(scenario)
+    reused = []
+
+    def check(state) -> None:
+        closest = sim.safety.last_closest
+        reused.append(closest is not None and closest[0] is state.positions)
+        assert state.min_pair_distance == metrics.min_pair_distance(state.positions)
+
+    sim.run(observers=[check])
+    assert sum(reused) > 0.9 * len(reused)  # nearly every tick took it from the layer

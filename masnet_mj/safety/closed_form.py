@@ -14,6 +14,11 @@ import mink
 import mujoco
 import numpy as np
 
+from masnet_mj.safety.separable_scene import (
+    collision_pairs,
+    hulls_are_matching_spheres,
+    kinematics_separate,
+)
 from masnet_mj.safety.tuning import Tuning
 
 #: solve_ik's Levenberg-Marquardt damping on every dof (mink's default, passed explicitly
@@ -100,11 +105,15 @@ class SeparableStep:
         self.row_scale = tuning.collision_gain / tuning.dt
         self.detection_distance = tuning.detection_distance
         self.tuning = tuning
-        # Caches of solve_gains (the last gains' alpha) and _any_binds (of the last radius_sum).
+        # Caches of solve_gains (the last gains' alpha) and _any_binds (of the last pairs).
         self._gains_key: tuple[str, tuple[int, ...], bytes] | None = None
         self._alpha = self._task_gain = np.zeros(0)
-        self._far_of: np.ndarray | None = None
-        self._far = 0.0
+        self._pairs_of: tuple[np.ndarray, np.ndarray] | None = None
+        self._far, self._every_pair = 0.0, False
+        #: The positions of the last :meth:`solve` that reached the collision rows, and the
+        #: smallest centre distance of two robots there, when the pairs are every pair: the
+        #: arithmetic of metrics.min_pair_distance, so the same float. Else None.
+        self.closest: tuple[np.ndarray, float] | None = None
 
     @classmethod
     def build(
@@ -145,13 +154,13 @@ class SeparableStep:
         configuration_limit, velocity_limit, collision_limit = limits
         hulls = np.asarray(hull_geoms, dtype=int)
         if not (
-            _kinematics_separate(model, data, dof_adr, site_ids)
+            kinematics_separate(model, data, dof_adr, site_ids)
             and all(task.lm_damping == 0.0 for task in tasks)
             and configuration_limit.gain == tuning.configuration_gain
-            and _hulls_are_matching_spheres(model, data, qpos_adr, hulls)
+            and hulls_are_matching_spheres(model, data, qpos_adr, hulls)
         ):
             return None
-        rows = _collision_pairs(model, hulls, collision_limit, tuning)
+        rows = collision_pairs(model, hulls, collision_limit, tuning)
         if rows is None:
             return None
         q = data.qpos[qpos_adr]
@@ -236,17 +245,37 @@ class SeparableStep:
 
     def _any_binds(self, positions: np.ndarray, step: np.ndarray) -> bool:
         """``binding(positions, step, first, second).any()``. binding() takes a pair as in
-        range when sqrt(offset . offset) < radius_sum + detection_distance + RANGE_SLACK; sqrt
-        is correctly rounded and monotone, so when sqrt of the smallest offset . offset (the
-        same einsum) is not below the largest bound, no pair is in range and none binds.
-        Otherwise (and for a NaN) binding() decides."""
-        if self._far_of is not self.radius_sum:  # MinkSafety replaces it, never writes into it
-            self._far = float(np.max(self.radius_sum + self.detection_distance + self.RANGE_SLACK))
-            self._far_of = self.radius_sum
+        range when sqrt(offset . offset) < radius_sum + detection_distance + RANGE_SLACK. Here
+        offset . offset is x*x + y*y (a few ulps from binding's einsum, whatever its order);
+        sqrt is monotone, so when the smallest distance is not below the largest bound with
+        1e-12 (relative) to spare, no pair is in range and none binds. Otherwise (and for a
+        NaN) binding() decides. Records :attr:`closest` on the way."""
+        known = self._pairs_of
+        if known is None or known[0] is not self.first or known[1] is not self.radius_sum:
+            self._learn_pairs()  # MinkSafety replaces the arrays, never writes into them
         offset = positions.take(self.second, axis=0) - positions.take(self.first, axis=0)
-        if math.sqrt(np.minimum.reduce(np.einsum("ij,ij->i", offset, offset))) >= self._far:
+        offset *= offset
+        # min over the pairs of x*x + y*y (x = x_b - x_a = -(x_a - x_b) exactly), then sqrt:
+        # metrics.min_pair_distance's operations on the same pairs.
+        closest = math.sqrt(np.minimum.reduce(np.add.reduce(offset, axis=1)))
+        self.closest = (positions, closest) if self._every_pair else None
+        if closest >= self._far:
             return False
         return bool(self.binding(positions, step, self.first, self.second).any())
+
+    def _learn_pairs(self) -> None:
+        """_any_binds' bound, and whether the pairs are every pair of robots, once each."""
+        first, second = self.first, self.second
+        bound = float(np.max(self.radius_sum + self.detection_distance + self.RANGE_SLACK))
+        self._far = bound * (1.0 + 1e-12)
+        n = len(self.site_offset)
+        keys = np.minimum(first, second) * n + np.maximum(first, second)
+        self._every_pair = bool(
+            len(first) == n * (n - 1) // 2
+            and np.all(first != second)
+            and len(np.unique(keys)) == len(first)
+        )
+        self._pairs_of = (first, self.radius_sum)
 
     def steps(
         self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
@@ -331,68 +360,3 @@ def _inner_band(
     low = float(np.max(lower_scaled + step_limit))
     high = float(np.min(upper_scaled - step_limit))
     return low + 1e-12 * (1.0 + abs(low)), high - 1e-12 * (1.0 + abs(high))
-
-
-def _kinematics_separate(
-    model: mujoco.MjModel, data: mujoco.MjData, dof_adr: np.ndarray, site_ids: Sequence[int]
-) -> bool:
-    """Whether every joint slides, the robots' joints are all the dofs, and each centre site
-    moves exactly with its own two joints, in a frame aligned with the world."""
-    slide = mujoco.mjtJoint.mjJNT_SLIDE
-    if model.nv != 2 * len(dof_adr) or not np.all(model.jnt_type == slide):
-        return False
-    jacp = np.empty((3, model.nv))
-    for i, site in enumerate(site_ids):
-        mujoco.mj_jacSite(model, data, jacp, None, site)
-        expected = np.zeros((3, model.nv))
-        expected[0, dof_adr[i, 0]] = expected[1, dof_adr[i, 1]] = 1.0
-        if not np.array_equal(jacp, expected):
-            return False
-        if not np.allclose(data.site_xmat[site], np.eye(3).ravel(), rtol=0.0, atol=1e-15):
-            return False
-    return True
-
-
-def _hulls_are_matching_spheres(
-    model: mujoco.MjModel, data: mujoco.MjData, qpos_adr: np.ndarray, hulls: np.ndarray
-) -> bool:
-    """Whether the hulls are spheres, each at the same offset from its robot's (q, 0).
-
-    mj_geomDistance measures between hull centres in 3-D; with every hull at the same offset
-    from its robot's (q, 0), that is the distance between the positions.
-    """
-    if not np.all(model.geom_type[hulls] == mujoco.mjtGeom.mjGEOM_SPHERE):
-        return False
-    hull_centre_offset = data.geom_xpos[hulls].copy()
-    hull_centre_offset[:, :2] -= data.qpos[qpos_adr]
-    return bool(np.all(hull_centre_offset == hull_centre_offset[0]))
-
-
-def _collision_pairs(
-    model: mujoco.MjModel,
-    hulls: np.ndarray,
-    collision_limit: mink.CollisionAvoidanceLimit | None,
-    tuning: Tuning,
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """mink's collision pairs as robot indices, shape (m, 2) int, and their radius sums, shape
-    (m,) [m]; None when mink's rows are not the ones :meth:`SeparableStep.solve` evaluates."""
-    if collision_limit is None:  # a single robot: no pairs, no rows
-        return np.zeros((0, 2), dtype=int), np.zeros(0)
-    if (
-        collision_limit.gain != tuning.collision_gain
-        or collision_limit.collision_detection_distance != tuning.detection_distance
-        or collision_limit.minimum_distance_from_collisions != tuning.min_distance
-        or collision_limit.bound_relaxation != 0.0
-    ):
-        return None
-    robot_of_geom = {int(g): i for i, g in enumerate(hulls)}
-    # mink's own pair list, in its (lower geom id, higher geom id) order, so that the rows are
-    # its rows; a pair with a non-hull geom would have rows this does not know.
-    geom_pairs = collision_limit.geom_id_pairs
-    if any(a not in robot_of_geom or b not in robot_of_geom for a, b in geom_pairs):
-        return None
-    pairs = np.array(
-        [(robot_of_geom[a], robot_of_geom[b]) for a, b in geom_pairs], dtype=int
-    ).reshape(-1, 2)
-    radius = model.geom_size[hulls, 0]
-    return pairs, radius[pairs[:, 0]] + radius[pairs[:, 1]]
