@@ -3,8 +3,8 @@
 The sensors never move, the robots move a little per tick, and with static sources and no noise
 the readings never change. :class:`PartitionTracker` keeps, per sensor, a certificate of how far
 the robots may still move before the sensor could change cell, re-decides only the sensors whose
-certificate ran out, and updates the cell moments by the sensors that changed cell. Its
-assignment equals the brute-force rule exactly. Plain numpy and scipy.
+certificate ran out (or, on a grid, reads the cells off the Voronoi ridges), and updates the
+cell moments by the sensors that changed cell; the brute-force rule's assignment, exactly.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from masnet_mj.partition.cells import Partition, centroids_from_moments
+from masnet_mj.partition.moments import N_MOMENTS, cell_moves, cell_sums, moment_weights
 from masnet_mj.partition.nearest import (
     BRUTE_FORCE_MAX_ROBOTS,
     TIE_RTOL,
@@ -28,14 +29,10 @@ from masnet_mj.partition.regions import Regions
 _REFRESH_EVERY = 256
 # Up to this many sensors changing cell, ufunc.at moves their moments faster than a bincount.
 _FEW_MOVES = 64
-# Moments per cell: phi, phi x, phi y, phi |x|^2 and the count of positive readings.
-_N_MOMENTS = 5
-_MOMENT_COLUMNS = np.arange(_N_MOMENTS)
 # With one region, the due sensors are looked for among the candidates of a scan that reached
 # this many ticks' spending ahead (at the last tick's rate); see PartitionTracker._due.
 _HORIZON_TICKS = 4.0
-# Up to this many robots the two largest steps are found by sorting a Python list.
-_FEW_ROBOTS = 64
+_FEW_ROBOTS = 64  # up to this many robots, the two largest steps by sorting a Python list
 
 
 class PartitionTracker:
@@ -47,8 +44,7 @@ class PartitionTracker:
     The tracker adds that up over the updates into a *budget* and stores, per sensor,
     ``key = margin + budget`` from the update that last decided it. While ``key - budget``
     exceeds a rounding tolerance the sensor still has a unique nearest robot, the one it had;
-    only the other sensors are re-decided, by the brute-force rule. A sensor within rounding of
-    a tie is re-decided at every update.
+    only the others are re-decided, by the brute-force rule (a near-tie: at every update).
 
     With many robots one fast robot would spend every sensor's budget, so the budget is kept per
     *region* of a grid over the sensors, and a region counts (twice) the largest step of the
@@ -63,13 +59,11 @@ class PartitionTracker:
     decide it; a KD-tree's near-ties go to the brute force.
 
     Sensors on a grid, with more than 32 robots, are assigned afresh at every update from the
-    robots' Voronoi ridges instead (:mod:`~masnet_mj.partition.raster`, the same assignment),
-    at a cost that does not grow with the sensors whose certificate ran out: with robots packed
-    in a corner of a large arena, nearly all of them at every tick.
+    robots' Voronoi ridges (:mod:`~masnet_mj.partition.raster`, the same assignment) unless the
+    diagram is unsound: with robots packed in a corner of a large arena no certificate lasts.
 
-    The cell moments (per cell: sum of phi, phi x, phi y, phi |x|^2 with coordinates from
-    ``origin``, and the count of positive readings) follow the sensors that changed cell when
-    the readings are static, and are summed afresh when readings come with each update.
+    The cell moments (:mod:`~masnet_mj.partition.moments`, from ``origin``) follow the sensors
+    that changed cell when the readings are static, and are summed afresh otherwise.
 
     Args:
         sensors: Sensor positions q_j, fixed for the tracker's life. Shape (m, 2) [m].
@@ -109,9 +103,11 @@ class PartitionTracker:
         self._pairs: np.ndarray | None = None
         self._third = np.zeros(0)
         self._budget_one = np.zeros(1)
-        self._weights = None if static_readings is None else self._moment_weights(static_readings)
+        self._weights = None
+        if static_readings is not None:
+            self._weights = moment_weights(static_readings, self._rel)
         #: Per cell: sum phi, sum phi x, sum phi y, sum phi |x|^2, count of phi > 0. Shape (n, 5).
-        self.moments = np.zeros((0, _N_MOMENTS))
+        self.moments = np.zeros((0, N_MOMENTS))
         self._since_refresh = 0
         # One region only: the sensors that may fall due before the budget passes _horizon.
         self._candidates: np.ndarray | None = None
@@ -119,11 +115,9 @@ class PartitionTracker:
         #: How many sensors the last update re-decided (from the ridges: by the exact rule).
         self.last_redecided = 0
         self._grid = SensorGrid.of(sensors) if raster else None
-        # The ridges must reach every sensor; rounding in their vertices is far below this.
         self._reach = 2.0 * float(np.hypot(*np.abs(sensors).max(axis=0))) if m else 0.0
         self._raster_tolerance = TOLERANCE * float(np.ptp(sensors, axis=0).max()) if m else 0.0
-        #: Whether the last update assigned the sensors from the Voronoi ridges.
-        self.last_rastered = False
+        self.last_rastered = False  #: whether the last update assigned from the ridges
         self._certified = False  # whether the keys (and pairs) certify the assignment
 
     def update(self, robots: np.ndarray, readings: np.ndarray | None = None) -> Partition:
@@ -162,8 +156,7 @@ class PartitionTracker:
         return self._result(robots)
 
     def _raster(self, robots: np.ndarray) -> np.ndarray | None:
-        """The assignment from the robots' Voronoi ridges, or None where it does not apply
-        (sensors not on a grid, 32 robots or fewer, an unsound diagram)."""
+        """The assignment from the Voronoi ridges, or None (see the class docstring)."""
         if self._grid is None or len(robots) <= BRUTE_FORCE_MAX_ROBOTS:
             return None
         done = grid_assignment(self._grid, robots, self._reach, self._raster_tolerance)
@@ -216,11 +209,11 @@ class PartitionTracker:
     ) -> None:
         """Sum the cell moments afresh, or move those of the sensors that changed cell."""
         if readings is not None:
-            self.moments = _cell_sums(self.assignment, self._moment_weights(readings), n)
+            self.moments = cell_sums(self.assignment, moment_weights(readings, self._rel), n)
             return
         assert self._weights is not None
         if fresh or self._since_refresh >= _REFRESH_EVERY:
-            self.moments = _cell_sums(self.assignment, self._weights, n)
+            self.moments = cell_sums(self.assignment, self._weights, n)
             self._since_refresh = 0
             return
         self._since_refresh += 1
@@ -231,7 +224,7 @@ class PartitionTracker:
             np.subtract.at(self.moments, old, weights)
             np.add.at(self.moments, new, weights)
         else:
-            self.moments += _cell_moves(old, new, weights, n)
+            self.moments += cell_moves(old, new, weights, n)
         # A cell left without a positive reading has exactly zero mass, whatever the rounding
         # of the subtractions left, as the stateless partition has. (all() of the count column
         # is False exactly when one count == 0.0: a NaN count is true, as NaN == 0.0 is False.)
@@ -381,15 +374,6 @@ class PartitionTracker:
         total = np.add.reduce(m[:, 3]) - 2.0 * np.vdot(p, s1) + np.vdot(p, p * m[:, 0:1])
         return float(total) * self.cell_area
 
-    def _moment_weights(self, readings: np.ndarray) -> np.ndarray:
-        readings = np.asarray(readings, dtype=float)
-        weights = np.empty((len(readings), _N_MOMENTS))
-        weights[:, 0] = readings
-        weights[:, 1:3] = readings[:, None] * self._rel
-        weights[:, 3] = readings * (self._rel[:, 0] ** 2 + self._rel[:, 1] ** 2)
-        weights[:, 4] = readings > 0.0
-        return weights
-
     def _result(self, robots: np.ndarray) -> Partition:
         m = self.moments
         # A cell without a positive reading has exactly zero mass (see _update_moments), so it
@@ -414,15 +398,3 @@ def _two_largest_sum_py(values: list[float]) -> float:
         return float(np.sum(values))
     first, second = sorted(values)[-2:]
     return first + second
-
-
-def _cell_sums(assignment: np.ndarray, weights: np.ndarray, n: int) -> np.ndarray:
-    """Per-cell sums of the weight columns: shape (n, 5) from (m,) cells and (m, 5) weights."""
-    bins = (assignment[:, None] * _N_MOMENTS + _MOMENT_COLUMNS).ravel()
-    sums = np.bincount(bins, weights=weights.ravel(), minlength=n * _N_MOMENTS)
-    return sums.reshape(n, _N_MOMENTS)
-
-
-def _cell_moves(old: np.ndarray, new: np.ndarray, weights: np.ndarray, n: int) -> np.ndarray:
-    """Change of the per-cell sums when sensors of these weights move from old to new cells."""
-    return _cell_sums(np.concatenate((old, new)), np.concatenate((-weights, weights)), n)
