@@ -73,11 +73,15 @@ def layout_case(case: str, rng: np.random.Generator) -> tuple[np.ndarray, np.nda
     if case == "packed-gentle":  # pairs in range, small moves: rows checked, most not binding
         p = random_layout(rng, 8, 0.2, 0.005)
         return p, p + rng.normal(0.0, 0.001, p.shape)
+    if case == "within-min-distance":  # gaps down to 0.5 mm: rows that ask pairs to part
+        p = random_layout(rng, 8, 0.15, 0.0005)
+        return p, p + rng.normal(0.0, 0.01, p.shape)
     raise AssertionError(case)
 
 
 @pytest.mark.parametrize(
-    "case", ["far-apart", "near-walls", "speed-cap", "packed", "packed-gentle"]
+    "case",
+    ["far-apart", "near-walls", "speed-cap", "packed", "packed-gentle", "within-min-distance"],
 )
 def test_fast_path_equals_the_qp(case: str) -> None:
     rng = np.random.default_rng([SEED, 4])
@@ -98,6 +102,9 @@ def test_fast_path_equals_the_qp(case: str) -> None:
     elif case == "packed-gentle":
         # Rows in range are evaluated, and both outcomes occur.
         assert 0 < taken < trials
+    elif case == "within-min-distance":
+        # Rows within the minimum distance ask the pairs to part: the QP answers.
+        assert taken < trials // 2
     else:
         assert taken == trials
 

@@ -82,12 +82,15 @@ def layers(
     return built[0], built[1]
 
 
-@pytest.mark.parametrize(("n", "box"), [(12, 0.2), (50, 0.5)])
-def test_grouped_references_equal_the_whole_scene_qp(n: int, box: float) -> None:
+@pytest.mark.parametrize(
+    ("n", "box", "gap"), [(12, 0.2, 0.005), (50, 0.5, 0.005), (40, 0.3, 0.0005)]
+)
+def test_grouped_references_equal_the_whole_scene_qp(n: int, box: float, gap: float) -> None:
+    # gap 0.0005: pairs within the minimum distance (0.005), whose rows ask them to part.
     rng = np.random.default_rng([SEED, n])
     grouped_ticks = 0
     for _ in range(6):
-        p = random_layout(rng, n, box, 0.005)
+        p = random_layout(rng, n, box, gap)
         grouped, whole = layers(p)
         for crossing in (True, False):
             targets = p[rng.permutation(n)] if crossing else p + rng.normal(0.0, 0.003, p.shape)

@@ -68,13 +68,22 @@ def test_closing_speed_of_a_pair_is_bounded_by_its_gap() -> None:
     assert np.allclose(ref.velocities[:, 1], 0.0, atol=1e-9)
 
 
-def test_pair_inside_min_distance_may_part_but_not_close() -> None:
+def test_pair_inside_min_distance_is_made_to_part() -> None:
+    # Within the minimum distance mink's own bound is 0 (no closing); ours keeps
+    # approach_rate * (gap - min_distance), negative: even robots heading for each other part.
     p = np.array([[0.40, 0.5], [0.443, 0.5]])  # gap 0.003 < min_distance 0.005
-    layer = mink_filter(mink_scenario(p.tolist(), min_distance=0.005))
-    ref = layer.filter(p, np.zeros_like(p), p[::-1].copy(), np.ones(2))
-    assert ref.velocities[0, 0] - ref.velocities[1, 0] <= 1e-9
-    away = layer.filter(p, np.zeros_like(p), p + np.array([[-0.1, 0.0], [0.1, 0.0]]), np.ones(2))
-    assert away.velocities[0, 0] < 0 < away.velocities[1, 0]
+    for fast_path in (True, False):
+        layer = mink_filter(mink_scenario(p.tolist(), min_distance=0.005))
+        layer.fast_path = fast_path
+        ref = layer.filter(p, np.zeros_like(p), p[::-1].copy(), np.ones(2))
+        closing = ref.velocities[0, 0] - ref.velocities[1, 0]
+        gap = 0.043 - HULL_DIAMETER
+        assert closing == pytest.approx(layer.approach_rate * (gap - 0.005), rel=1e-4)
+        assert closing < 0
+        away = layer.filter(
+            p, np.zeros_like(p), p + np.array([[-0.1, 0.0], [0.1, 0.0]]), np.ones(2)
+        )
+        assert away.velocities[0, 0] < 0 < away.velocities[1, 0]
 
 
 # --------------------------------------------------------------------------------------------

@@ -47,8 +47,9 @@ class SeparableStep:
 
     The rows are mink 1.3's for sphere hulls (CollisionAvoidanceLimit with mj_geomDistance):
     for a pair (a, b) at centre distance d_c, gap d = d_c - r_a - r_b < detection distance and
-    unit normal n from a to b, n . (dq_a - dq_b) <= gain (d - min_distance) / dt, or <= 0 once
-    d <= min_distance. Pairs out of range have no row.
+    unit normal n from a to b, n . (dq_a - dq_b) <= gain (d - min_distance) / dt, negative
+    within min_distance where mink's own bound is 0 (``ik_problem.SeparatingCollisionLimit``).
+    Pairs out of range have no row.
 
     Construct it with :meth:`build`, which checks that the scene has this shape and reads the
     arrays below from mink's own tasks and limits, so that the rows are mink's rows.
@@ -341,8 +342,9 @@ class SeparableStep:
         gap = centre_distance - radius_sum[near]
         relative = step[first[near]] - step[second[near]]
         closing = np.einsum("ij,ij->i", offset[near], relative) / centre_distance
-        # gain (gap - min_distance) / dt beyond min_distance, 0 within it.
-        room = np.maximum(self.row_scale * (gap - self.min_distance), 0.0)
+        # gain (gap - min_distance) / dt, negative within min_distance: the pair must separate
+        # (ik_problem.SeparatingCollisionLimit; gap <= 0 always binds, below).
+        room = self.row_scale * (gap - self.min_distance)
         binds[near] = (gap <= 0.0) | (closing > room - self.ROW_SLACK)
         return binds
 

@@ -7,7 +7,7 @@ per-pair Python set-up: for robots on two slide joints each, mink 1.3 builds
 
     min_dq  dq^T H dq / 2 + c^T dq,   H = diag(w + damping),   c = -w alpha (target - site),
     s.t.    max(-v_max dt, -g_c (q - lower)) <= dq <= min(v_max dt, g_c (upper - q)),
-            n_ab . (dq_a - dq_b) <= g_p max(gap_ab - min_distance, 0) / dt   per pair in range,
+            n_ab . (dq_a - dq_b) <= g_p (gap_ab - min_distance) / dt   per pair in range,
 
 over the displacement dq = v dt: FrameTask weights w = cost^2 on each robot's own two dofs
 (the centre site's translation Jacobian is the identity there), solve_ik's Levenberg-Marquardt
@@ -171,6 +171,7 @@ class GroupQp:
         else:
             rows = np.zeros(shape)
             rows[np.arange(len(pairs))[:, None], columns] = values
-        # gain (gap - min_distance) / dt beyond min_distance, 0 within it.
-        bound = np.where(gap > self.min_distance, self.row_scale * (gap - self.min_distance), 0.0)
+        # gain (gap - min_distance) / dt, negative within min_distance (the pair must separate,
+        # ik_problem.SeparatingCollisionLimit); 0 for overlapping hulls, as mink's.
+        bound = np.where(gap >= 0.0, self.row_scale * (gap - self.min_distance), 0.0)
         return rows, bound

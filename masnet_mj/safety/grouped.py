@@ -153,7 +153,7 @@ class GroupedSolver:
         distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
         gap = distance - radius_sum[edge]
         closing = np.einsum("ij,ij->i", offset, guess[a] - guess[b]) / np.maximum(distance, 1e-12)
-        room = np.maximum(self.separable.row_scale * (gap - self.separable.min_distance), 0.0)
+        room = self.separable.row_scale * (gap - self.separable.min_distance)
         near = (gap <= 0.0) | (closing > room - NEAR_MARGIN)
         return merge_groups(labels, pairs[edge[near]])
 

@@ -92,15 +92,53 @@ def make_limits(
 def make_collision_limit(
     model: mujoco.MjModel, hull_geoms: np.ndarray, tuning: Tuning
 ) -> mink.CollisionAvoidanceLimit:
-    """mink's collision limit over every pair of the robots' hulls (see :func:`make_limits`)."""
+    """mink's collision limit over every pair of the robots' hulls (see :func:`make_limits`),
+    its rows pushing apart within the minimum distance (:class:`SeparatingCollisionLimit`)."""
     hulls = [int(g) for g in hull_geoms]
-    return mink.CollisionAvoidanceLimit(
+    return SeparatingCollisionLimit(
         model,
         [(hulls, hulls)],
         gain=tuning.collision_gain,
         minimum_distance_from_collisions=tuning.min_distance,
         collision_detection_distance=tuning.detection_distance,
     )
+
+
+class SeparatingCollisionLimit(mink.CollisionAvoidanceLimit):
+    """mink's CollisionAvoidanceLimit, whose row keeps the bound gain (d - d_min) / dt also
+    within the minimum distance (0 <= d < d_min), where mink's bound is 0: there the row asks
+    the pair to separate at the rate at which it may close outside, rather than only not to
+    close.
+
+    Why: the PD law follows a reference r = p + v dt at the steady velocity
+    v (1 + kp g dt / kd), and g is the policy's gain per robot (the encroach gain differs), so
+    two robots held at zero relative normal velocity by a bound of 0 drift together at a
+    fraction of their speed, and touch in a crowd that pushes one along ahead of another
+    (docs/safety.md). The rows outside the minimum distance, and every row while no pair is
+    within it (every stored reference run), are mink's.
+    """
+
+    #: What the closed form and the group QPs check before reproducing these rows.
+    separates_within_min_distance = True
+
+    def compute_qp_inequalities(
+        self, configuration: mink.Configuration, dt: float
+    ) -> mink.Constraint:
+        constraint = super().compute_qp_inequalities(configuration, dt)
+        h, G = constraint.h, constraint.G
+        assert h is not None and G is not None
+        # mink's rows within the minimum distance have bound == relaxation (0); their distance
+        # is measured again by mink's own call.
+        within = np.flatnonzero((h == self.bound_relaxation) & G.any(axis=1))
+        fromto = np.empty(6)
+        for idx in within:
+            a, b = self.geom_id_pairs[idx]
+            d = mujoco.mj_geomDistance(
+                self.model, configuration.data, a, b, self.collision_detection_distance, fromto
+            )
+            if 0.0 <= d < self.minimum_distance_from_collisions:
+                h[idx] = self.gain * (d - self.minimum_distance_from_collisions) / dt
+        return constraint
 
 
 class IkProblem:

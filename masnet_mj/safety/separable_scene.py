@@ -66,6 +66,8 @@ def collision_pairs(
         or collision_limit.collision_detection_distance != tuning.detection_distance
         or collision_limit.minimum_distance_from_collisions != tuning.min_distance
         or collision_limit.bound_relaxation != 0.0
+        # rows that separate within the minimum distance (ik_problem.SeparatingCollisionLimit)
+        or not getattr(collision_limit, "separates_within_min_distance", False)
     ):
         return None
     robot_of_geom = {int(g): i for i, g in enumerate(hulls)}
