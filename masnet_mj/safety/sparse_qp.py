@@ -119,6 +119,10 @@ def _equality_solution(
     rhs = bound[tight] - active @ y
     multiplier = np.zeros(active.shape[0])
     if len(multiplier):
+        if (np.diff(g_free.tocsr().indptr) == 0).any():
+            # A tight row over fixed dofs only: the Schur complement has a zero row, singular
+            # (SuperLU would find so too, after its BLAS printed errors on stdout).
+            return None
         schur = (g_free @ sp.diags(1.0 / h[free]) @ g_free.T).tocsc()
         try:
             multiplier = splu(schur).solve(-rhs - g_free @ (c[free] / h[free]))
