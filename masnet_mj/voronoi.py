@@ -125,8 +125,9 @@ def ridges(points: np.ndarray, radius: float) -> Ridges:
     clipped to the square is the unclipped cell within it), from a diagram of n points rather
     than the mirror's 5n. An unbounded ridge, between two neighbours on the convex hull,
     leaves its finite vertex s perpendicular to the hull edge, away from the generators'
-    centroid (which lies strictly inside the hull); it is cut |s| + radius from s, beyond
-    every point of the disk.
+    centroid (which lies strictly inside the hull); it is cut at least |s| + radius from s,
+    beyond every point of the disk. The last result is kept: the tracker and the policy of one
+    tick both read the robots' ridges, the policy for a smaller disk than the tracker's.
 
     Args:
         points: Generators, at least 3, not all collinear. Shape (n, 2) [m].
@@ -135,8 +136,23 @@ def ridges(points: np.ndarray, radius: float) -> Ridges:
     Raises:
         ValueError: If qhull fails (coincident or collinear generators).
     """
+    global _LAST_RIDGES
     points = np.asarray(points, dtype=float)
-    vor = _plain_qhull(points)
+    key = (points.shape, points.tobytes())
+    last = _LAST_RIDGES
+    if last is not None and last[0] == key and last[1] >= radius:
+        return last[2]  # rays cut further out still cross the smaller disk
+    result = _ridges(points, radius)
+    _LAST_RIDGES = (key, radius, result)  # one tuple, replaced whole
+    return result
+
+
+_LAST_RIDGES: tuple[tuple[tuple[int, ...], bytes], float, Ridges] | None = None
+
+
+def _ridges(points: np.ndarray, radius: float) -> Ridges:
+    """:func:`ridges`, computed."""
+    vor = _qhull(points)
     pairs = vor.ridge_points.astype(np.intp)
     ids = np.asarray(vor.ridge_vertices, dtype=np.intp).reshape(-1, 2)
     ends = vor.vertices[ids]  # a ray's -1 reads the last vertex; replaced below
@@ -156,6 +172,7 @@ def ridges(points: np.ndarray, radius: float) -> Ridges:
     # A generator that qhull dropped (it coincides with another) has no ridge.
     every_generator = bool(np.bincount(pairs.ravel(), minlength=len(points)).all())
     sound = every_generator and not ((length < _DEGENERATE_RIDGE).any() or (degree > 3).any())
+    pairs.flags.writeable = ends.flags.writeable = False  # shared through the cache
     return Ridges(pairs, ends, bool(sound))
 
 
@@ -226,22 +243,6 @@ class LazyCells(Sequence[np.ndarray]):
 
     def __iter__(self) -> Iterator[np.ndarray]:
         return iter(self._diagram.cells)
-
-
-def _plain_qhull(points: np.ndarray) -> Voronoi:
-    """qhull's diagram of exactly these points, kept for the next call with the same points:
-    the tracker and the policy of one tick both read the robots' diagram."""
-    global _LAST_PLAIN
-    key = points.tobytes()
-    last = _LAST_PLAIN
-    if last is not None and last[0] == key:
-        return last[1]
-    vor = _qhull(points)
-    _LAST_PLAIN = (key, vor)  # one tuple, replaced whole
-    return vor
-
-
-_LAST_PLAIN: tuple[bytes, Voronoi] | None = None
 
 
 def _clipped_neighbours(points: np.ndarray, size: float) -> np.ndarray | None:
