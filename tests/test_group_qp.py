@@ -11,7 +11,7 @@ import pytest
 from safety_cases import SEED
 from test_safety_closed_form import random_layout
 
-from masnet_mj.safety import DAMPING, derive_tuning, group_qp
+from masnet_mj.safety import DAMPING, derive_tuning, group_qp, sparse_qp
 from masnet_mj.safety.group_qp import GroupQp, GroupQpError
 from masnet_mj.safety.groups import pairs_within
 from masnet_mj.safety.ik_problem import GroupProblems
@@ -121,11 +121,15 @@ def dense_answer(
         monkeypatch.undo()
 
 
+@pytest.mark.parametrize("polish", ["dense", "sparse"])
 def test_a_large_packed_group_solved_sparsely_is_daqps_dense_answer(
-    monkeypatch: pytest.MonkeyPatch,
+    monkeypatch: pytest.MonkeyPatch, polish: str
 ) -> None:
     k = 80  # above SPARSE_ABOVE: one group of a packed crowd crossing itself
     assert k > group_qp.SPARSE_ABOVE
+    assert 2 * k <= sparse_qp.DENSE_POLISH_DOFS  # as shipped, its polish is dense
+    if polish == "sparse":
+        monkeypatch.setattr(sparse_qp, "DENSE_POLISH_DOFS", 0)
     rng = np.random.default_rng(SEED)
     p = random_layout(rng, k, 0.6, 0.003) + 0.2
     targets, alpha = p[rng.permutation(k)], rng.choice([0.9, 0.5, 0.1], k)

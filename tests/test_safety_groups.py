@@ -10,6 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 from safety_cases import SCENARIOS, SEED, mink_scenario, mink_world
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from test_safety_closed_form import random_layout
 
 from masnet_mj import safety
@@ -38,6 +40,28 @@ def test_merging_joins_groups_transitively() -> None:
     merged = merge_groups(labels, np.array([[0, 3], [3, 5], [1, 2]]))
     groups = members_by_group(merged, np.unique(merged))
     assert sorted(g.tolist() for g in groups) == [[0, 3, 5], [1, 2], [4]]
+
+
+@pytest.mark.parametrize("layout", ["random", "chain", "merged-first"])
+def test_merging_numbers_the_groups_as_scipys_connected_components(layout: str) -> None:
+    # The components of the graph of old labels, each numbered by its smallest old label: a
+    # long chain (many hooking rounds) and labels already merged (unused label values).
+    rng = np.random.default_rng(11)
+    n = 300
+    labels = np.arange(n)
+    if layout == "chain":
+        order = rng.permutation(n)
+        joined = np.column_stack([order[:-1], order[1:]])[rng.random(n - 1) < 0.97]
+    else:
+        joined = rng.integers(0, n, (240, 2))
+    if layout == "merged-first":
+        labels = merge_groups(labels, rng.integers(0, n, (150, 2)))
+    a, b = labels[joined[:, 0]], labels[joined[:, 1]]
+    graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+    _, component = connected_components(graph, directed=False)
+    merged = merge_groups(labels, joined)
+    np.testing.assert_array_equal(merged, component[labels])
+    assert len(np.unique(merged)) < len(np.unique(labels)) - 20  # groups did merge
 
 
 def test_a_remembered_pair_is_forgotten_after_its_ticks() -> None:

@@ -124,7 +124,8 @@ class GroupQp:
         rows, bound = self._collision_rows(members, pairs, positions)
         hessian = self.hessian_diagonal[members].ravel()
         if len(members) > SPARSE_ABOVE:
-            x = solve_sparse(hessian, cost, sp.csc_matrix(rows), bound, lo, hi)
+            assert isinstance(rows, sp.csc_matrix)
+            x = solve_sparse(hessian, cost, rows, bound, lo, hi)
             if x is None:
                 raise GroupQpError(f"piqp found no solution for a group of {len(members)} robots")
             return x.reshape(-1, 2) / self.dt
@@ -164,10 +165,11 @@ class GroupQp:
         columns = slot[:, [0, 0, 1, 1]] + np.array([0, 1, 0, 1])
         values, shape = np.hstack([normal, -normal]), (len(pairs), 2 * len(members))
         if len(members) > SPARSE_ABOVE:
-            index = np.repeat(np.arange(len(pairs)), 4)
-            rows: np.ndarray | sp.csc_matrix = sp.csc_matrix(
-                (values.ravel(), (index, columns.ravel())), shape=shape
-            )
+            # CSR with four entries a row, already sorted (slot of i < slot of j), to CSC.
+            indptr = np.arange(0, 4 * len(pairs) + 1, 4)
+            rows: np.ndarray | sp.csc_matrix = sp.csr_matrix(
+                (values.ravel(), columns.ravel(), indptr), shape=shape
+            ).tocsc()
         else:
             rows = np.zeros(shape)
             rows[np.arange(len(pairs))[:, None], columns] = values

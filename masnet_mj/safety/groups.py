@@ -16,8 +16,6 @@ pairs within reach, so this ends, at worst with the connected groups of pairs wi
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 
@@ -49,12 +47,31 @@ def merge_groups(labels: np.ndarray, joined: np.ndarray) -> np.ndarray:
         New labels, one per connected set of old groups, numbered in order of each set's
         smallest old label. Shape (n,) int.
     """
-    n = len(labels)
     if not len(joined):
         return labels
     a, b = labels[joined[:, 0]], labels[joined[:, 1]]
-    graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
-    _, component = connected_components(graph, directed=False)
+    # Connected components of the labels by hooking and pointer jumping (numpy only: a
+    # scipy.sparse graph and csgraph cost ~0.1 ms a call in overhead, several calls a tick).
+    # root[v] <= v always, and only ever decreases; each round hooks every edge's larger root
+    # under the smaller, then compresses every chain to its root. At the fixed point both
+    # ends of every edge have one root, the smallest label of their set.
+    root = np.arange(len(labels))
+    while True:
+        root_a, root_b = root[a], root[b]
+        hooked = root.copy()
+        smaller = np.minimum(root_a, root_b)
+        np.minimum.at(hooked, root_a, smaller)
+        np.minimum.at(hooked, root_b, smaller)
+        while True:  # ends: every step lowers a parent pointer, which points lower
+            jumped = hooked[hooked]
+            if np.array_equal(jumped, hooked):
+                break
+            hooked = jumped
+        if np.array_equal(hooked, root):
+            break
+        root = hooked
+    # Numbered in order of each set's root, its smallest label (as csgraph numbers them).
+    _, component = np.unique(root, return_inverse=True)
     return component[labels]
 
 

@@ -9,7 +9,10 @@ tight are taken as equalities, the equality-constrained QP is solved through the
 complement G_F diag(h_F)^-1 G_F^T (sparse, symmetric positive definite when the tight rows are
 independent over the free dofs), and the result is kept only if it is feasible and its
 multipliers have the optimum's signs (the KKT conditions: it is then the unique optimum).
-Otherwise the interior point's answer stands (within piqp's tolerance, 1e-12).
+Otherwise the interior point's answer stands (within piqp's tolerance, 1e-12). Groups of at
+most :data:`DENSE_POLISH_DOFS` dofs are polished with dense arrays and a Cholesky factor, the
+rest with SuperLU: the same steps, where scipy.sparse's per-call overhead would otherwise cost
+more than the arithmetic (swarm-100's packed crowd: ~200 dofs, 0.65 -> 0.1 ms per round).
 
 Plain numpy, scipy and piqp: neither mujoco nor mink is imported here.
 """
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 import piqp
+import scipy.linalg
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
@@ -29,6 +33,9 @@ TIGHT = 1e-9
 POLISH_ROUNDS = 5
 #: Largest violation [m of dq] of a row, bound or multiplier sign the polish may leave.
 KKT_SLACK = 1e-12
+#: Groups of at most this many dofs are polished with dense arrays (measured crossover,
+#: docs/swarm.md): a tight set of t rows over d dofs costs t^2 d flops dense.
+DENSE_POLISH_DOFS = 400
 
 
 def solve_sparse(
@@ -55,13 +62,15 @@ def solve_sparse(
     solver = piqp.SparseSolver()
     solver.settings.eps_abs = TOLERANCE
     solver.settings.eps_rel = TOLERANCE
-    solver.setup(
-        sp.diags(hessian_diagonal, format="csc"), cost, None, None, rows, None, bound, lo, hi
-    )
+    d = len(hessian_diagonal)
+    diagonal = np.arange(d + 1)  # a diagonal CSC matrix's indices and pointers
+    hessian = sp.csc_matrix((hessian_diagonal, diagonal[:-1], diagonal), shape=(d, d))
+    solver.setup(hessian, cost, None, None, rows, None, bound, lo, hi)
     if solver.solve() != piqp.PIQP_SOLVED:
         return None
     x = np.array(solver.result.x)
-    polished = _polish(x, hessian_diagonal, cost, rows, bound, lo, hi)
+    matrix = rows.toarray() if len(x) <= DENSE_POLISH_DOFS else rows
+    polished = _polish(x, hessian_diagonal, cost, matrix, bound, lo, hi)
     return x if polished is None else polished
 
 
@@ -69,14 +78,14 @@ def _polish(
     x: np.ndarray,
     h: np.ndarray,
     c: np.ndarray,
-    rows: sp.csc_matrix,
+    rows: sp.csc_matrix | np.ndarray,
     bound: np.ndarray,
     lo: np.ndarray,
     hi: np.ndarray,
 ) -> np.ndarray | None:
     """The optimum, from the active set that ``x`` suggests, corrected a few times (rows the
     equality solution violates join, rows with a negative multiplier leave), if it then meets
-    the KKT conditions; else None."""
+    the KKT conditions; else None. ``rows`` is G, sparse or dense."""
     at_lo, at_hi = x - lo < TIGHT, hi - x < TIGHT
     tight = bound - rows @ x < TIGHT
     for _ in range(POLISH_ROUNDS):
@@ -101,7 +110,7 @@ def _polish(
 def _equality_solution(
     h: np.ndarray,
     c: np.ndarray,
-    rows: sp.csc_matrix,
+    rows: sp.csc_matrix | np.ndarray,
     bound: np.ndarray,
     lo: np.ndarray,
     hi: np.ndarray,
@@ -119,14 +128,34 @@ def _equality_solution(
     rhs = bound[tight] - active @ y
     multiplier = np.zeros(active.shape[0])
     if len(multiplier):
-        if (np.diff(g_free.tocsr().indptr) == 0).any():
-            # A tight row over fixed dofs only: the Schur complement has a zero row, singular
-            # (SuperLU would find so too, after its BLAS printed errors on stdout).
+        solved = _schur_solve(g_free, 1.0 / h[free], -rhs - g_free @ (c[free] / h[free]))
+        if solved is None:
             return None
-        schur = (g_free @ sp.diags(1.0 / h[free]) @ g_free.T).tocsc()
-        try:
-            multiplier = splu(schur).solve(-rhs - g_free @ (c[free] / h[free]))
-        except RuntimeError:  # singular: tight rows dependent over the free dofs (degenerate)
-            return None
+        multiplier = solved
     y[free] = -(c[free] + g_free.T @ multiplier) / h[free]
     return y, multiplier, h * y + c + active.T @ multiplier
+
+
+def _schur_solve(
+    g_free: sp.csc_matrix | np.ndarray, inverse_h: np.ndarray, rhs: np.ndarray
+) -> np.ndarray | None:
+    """lam with G_F diag(1/h_F) G_F^T lam = rhs (G_F: the tight rows over the free dofs, shape
+    (t, f), sparse or dense; ``inverse_h`` shape (f,); ``rhs`` shape (t,)); None if the matrix
+    is singular, the tight rows being dependent over the free dofs (degenerate)."""
+    if isinstance(g_free, np.ndarray):
+        if not g_free.any(axis=1).all():
+            return None  # a tight row over fixed dofs only: a zero row, singular
+        try:
+            factor = scipy.linalg.cho_factor((g_free * inverse_h) @ g_free.T, check_finite=False)
+        except np.linalg.LinAlgError:  # not positive definite: dependent rows
+            return None
+        return scipy.linalg.cho_solve(factor, rhs, check_finite=False)
+    if (np.diff(g_free.tocsr().indptr) == 0).any():
+        # A tight row over fixed dofs only: the Schur complement has a zero row, singular
+        # (SuperLU would find so too, after its BLAS printed errors on stdout).
+        return None
+    schur = (g_free @ sp.diags(inverse_h) @ g_free.T).tocsc()
+    try:
+        return splu(schur).solve(rhs)
+    except RuntimeError:  # singular: tight rows dependent over the free dofs (degenerate)
+        return None
