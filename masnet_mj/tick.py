@@ -17,7 +17,7 @@ import numpy as np
 from masnet_mj.field import density
 from masnet_mj.partition import Partition
 from masnet_mj.policies.targets import MODE_ENCROACH, Targets
-from masnet_mj.voronoi import bounded_voronoi
+from masnet_mj.voronoi import VoronoiDiagram
 
 if TYPE_CHECKING:
     from masnet_mj.safety import Reference
@@ -199,12 +199,14 @@ class TickState:
 
         The policy's own when it has them (built now from its diagram if it handed on
         :class:`~masnet_mj.voronoi.LazyCells`: one qhull call per tick), else computed on first
-        access; None when two robots coincide (no diagram exists).
+        access (:attr:`~masnet_mj.voronoi.VoronoiDiagram.cells`: up to 50 robots
+        :func:`~masnet_mj.voronoi.bounded_voronoi`'s to the bit, above it cut from the arena);
+        None when two robots coincide (no diagram exists).
         """
         if self.policy_cells is not None:
             return list(self.policy_cells)
         try:
-            return bounded_voronoi(self.positions, self.arena_size).cells
+            return VoronoiDiagram(self.positions, self.arena_size).cells
         except ValueError:
             return None
 

@@ -17,7 +17,9 @@ ticks: one diagram per tick serves both. Above ``PLAIN_DIAGRAM_ABOVE`` generator
 come from the generators' own diagram with its ridges clipped to the square (n points instead
 of 5n, and the diagram the partition tracker reads the same tick, :func:`ridges`), equal to the
 full mirror's in exact arithmetic; near-degenerate diagrams, where qhull's rounding depends on
-the point set, fall back to the full mirror, and the cells are always the full mirror's.
+the point set, fall back to the full mirror; so do the cells, which above it are the square cut
+by each generator's neighbours' half-planes (:mod:`~masnet_mj.halfplanes`), equal to the
+mirror's within rounding.
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ from typing import NamedTuple, overload
 
 import numpy as np
 from scipy.spatial import QhullError, Voronoi
+
+from masnet_mj.halfplanes import clip_square
 
 # Ridges shorter than this [m] are a shared corner, not a shared boundary (four co-circular
 # generators), and do not make two cells neighbours.
@@ -210,10 +214,15 @@ class VoronoiDiagram:
 
     @cached_property
     def cells(self) -> list[np.ndarray]:
-        """The cells clipped to the square, counter-clockwise; :func:`bounded_voronoi`'s."""
+        """The cells clipped to the square, counter-clockwise: :func:`bounded_voronoi`'s to the
+        bit up to ``PLAIN_DIAGRAM_ABOVE`` generators, and above it cut from the square by the
+        plain diagram's neighbours (:func:`_clipped_cells`), equal to within rounding."""
         if self.n < 2:
             return [_square(self.size)] if self.n else []
-        if self._full is None:  # only the plain diagram was built: the cells are the mirror's
+        if self._full is None:  # only the plain diagram was built
+            cells = _clipped_cells(self._points, self.size)
+            if cells is not None:
+                return cells
             self._full = _qhull(_mirrored(self._points, self.size))
         return _cells(self._full, self.n, self.size)
 
@@ -264,6 +273,34 @@ def _clipped_neighbours(points: np.ndarray, size: float) -> np.ndarray | None:
     pairs = np.sort(diagram.pairs[length > _MIN_RIDGE], axis=1)
     order = np.lexsort((pairs[:, 1], pairs[:, 0]))
     return pairs[order].astype(np.intp)
+
+
+def _clipped_cells(points: np.ndarray, size: float) -> list[np.ndarray] | None:
+    """The cells clipped to the square, each the square cut by the half-planes of its plain
+    diagram's ridges (:mod:`~masnet_mj.halfplanes`): a cell is the intersection of the
+    half-planes of its Delaunay neighbours, and within the square that is its clipped cell.
+    About 4 ms at 1000 generators, where the full mirror's qhull of 5000 points is ~25 ms.
+
+    A pair that qhull's merging drops (near-co-circular generators) has a ridge of length
+    ~0, whose half-plane cuts nothing; a pair too many cuts nothing either. None where a
+    generator has no ridge (qhull dropped it: it coincides with another) or qhull fails.
+    """
+    try:
+        diagram = ridges(points, 2.0 * size)
+    except ValueError:  # collinear generators: the mirror's diagram is not
+        return None
+    if not np.bincount(diagram.pairs.ravel(), minlength=len(points)).all():
+        return None
+    # A ridge wholly outside the square bounds no clipped cell: were a point of the square
+    # beyond its line in the cell without it, the segment from the generator to that point
+    # would cross the line inside both the square and the cell, i.e. on the ridge.
+    pairs = diagram.pairs[_clipped_lengths(diagram.ends, size) > 0.0]
+    owner = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    other = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    # Closer to the owner than to the other: (x - midpoint) . (other - owner) <= 0.
+    normal = points[other] - points[owner]
+    offset = np.einsum("ij,ij->i", normal, 0.5 * (points[owner] + points[other]))
+    return clip_square(size, len(points), owner, normal, offset)
 
 
 def _clipped_lengths(ends: np.ndarray, size: float) -> np.ndarray:

@@ -3,7 +3,12 @@ import pytest
 
 from masnet_mj.partition import nearest_robot_brute_force
 from masnet_mj.placement import grid_sensors
-from masnet_mj.voronoi import VoronoiDiagram, bounded_voronoi, voronoi_neighbours
+from masnet_mj.voronoi import (
+    PLAIN_DIAGRAM_ABOVE,
+    VoronoiDiagram,
+    bounded_voronoi,
+    voronoi_neighbours,
+)
 
 
 def _area(poly):
@@ -133,10 +138,13 @@ def test_cells_sorted_at_once_equal_the_cells_sorted_one_by_one(n: int) -> None:
 # One diagram read both ways is the reference read once each way.
 
 
-@pytest.mark.parametrize(("n", "size"), [(1, 1.0), (12, 1.0), (100, 1.0), (40, 3.0)])
+@pytest.mark.parametrize(("n", "size"), [(1, 1.0), (12, 1.0), (50, 1.0), (40, 3.0), (100, 1.0)])
 def test_one_diagram_gives_the_reference_cells_and_neighbours_bit_for_bit(
     n: int, size: float
 ) -> None:
+    # Up to PLAIN_DIAGRAM_ABOVE generators, and above it where the plain diagram is unsound,
+    # the cells are the mirror's to the bit; above it they are cut from the square (within
+    # rounding, see test_cells_cut_from_the_square_are_the_mirrors).
     rng = np.random.default_rng(n)
     for name, points in _layouts(n, rng).items():
         points = points * size
@@ -145,7 +153,40 @@ def test_one_diagram_gives_the_reference_cells_and_neighbours_bit_for_bit(
         np.testing.assert_array_equal(diagram.neighbours, reference.neighbours, err_msg=name)
         assert len(diagram.cells) == len(reference.cells), name
         for a, e in zip(diagram.cells, reference.cells, strict=True):
-            np.testing.assert_array_equal(a, e, err_msg=name)
+            if n <= PLAIN_DIAGRAM_ABOVE or diagram._full is not None:
+                np.testing.assert_array_equal(a, e, err_msg=name)
+            else:  # generators 1e-6 m from a wall: the mirror's bisector of a point and its
+                # image 2e-6 m apart is off by ~1e-12 m where the wall itself is exact
+                _assert_same_polygon(a, e, 1e-11 * size)
+
+
+def _assert_same_polygon(got: np.ndarray, expected: np.ndarray, tolerance: float) -> None:
+    """The same convex polygon: vertex sets within ``tolerance`` of each other either way,
+    the same area, counter-clockwise."""
+    distance = np.abs(got[:, None, :] - expected[None, :, :]).max(axis=2)
+    assert distance.min(axis=1).max() <= tolerance and distance.min(axis=0).max() <= tolerance
+    assert _area(got) > 0.0
+    np.testing.assert_allclose(_area(got), _area(expected), rtol=0.0, atol=tolerance)
+
+
+@pytest.mark.parametrize(("n", "size"), [(60, 1.0), (300, 5.0), (1000, 9.0)])
+def test_cells_cut_from_the_square_are_the_mirrors(n: int, size: float) -> None:
+    cut = 0
+    for seed in range(4):
+        rng = np.random.default_rng(seed)
+        # Uniform; clustered against a wall and a corner; packed in a corner (cells that
+        # reach across most of the square, unbounded in the plain diagram).
+        points = rng.uniform(0.0, size, (n, 2))
+        points[: n // 4] *= 0.2
+        if seed % 2:
+            points *= 0.2
+        diagram = VoronoiDiagram(points, size)
+        cells = diagram.cells
+        cut += diagram._full is None  # the mirror was never built
+        for a, e in zip(cells, bounded_voronoi(points, size).cells, strict=True):
+            _assert_same_polygon(a, e, 1e-12 * size)
+        assert sum(_area(c) for c in cells) == pytest.approx(size**2, rel=1e-12)
+    assert cut >= 3
 
 
 def test_lazy_cells_are_built_on_first_read_only() -> None:
@@ -228,6 +269,6 @@ def test_plain_diagram_falls_back_when_degenerate_and_builds_the_mirror_only_for
     points = np.random.default_rng(5).uniform(0.0, 3.0, (100, 2))
     diagram = VoronoiDiagram(points, 3.0)
     assert diagram._full is None and len(diagram.neighbours) > 0
-    assert diagram._full is None
     for a, e in zip(diagram.cells, bounded_voronoi(points, 3.0).cells, strict=True):
-        np.testing.assert_array_equal(a, e)
+        _assert_same_polygon(a, e, 3e-12)
+    assert diagram._full is None  # the cells were cut from the square, not the mirror's
