@@ -33,9 +33,10 @@ TIGHT = 1e-9
 POLISH_ROUNDS = 5
 #: Largest violation [m of dq] of a row, bound or multiplier sign the polish may leave.
 KKT_SLACK = 1e-12
-#: Groups of at most this many dofs are polished with dense arrays (measured crossover,
-#: docs/swarm.md): a tight set of t rows over d dofs costs t^2 d flops dense.
-DENSE_POLISH_DOFS = 400
+#: Groups of at most this many dofs are polished with dense arrays (docs/swarm.md: at 200
+#: dofs 0.13-0.4 ms a round against SuperLU's 0.6; equal near 280; above ~300 the dense
+#: products go to OpenBLAS's threads and take 8-16 ms on this 2-core machine).
+DENSE_POLISH_DOFS = 240
 
 
 def solve_sparse(
