@@ -226,7 +226,7 @@ class Simulation:
         reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
         # The safety layer's closed form may have measured every pair of these very positions
         # with min_pair_distance's arithmetic (SeparableStep.closest): the same float, reused.
-        closest = getattr(self.safety, "last_closest", None)
+        closest = self.safety.last_closest
         if closest is not None and closest[0] is positions and metrics.pairwise(self.n):
             min_pair_distance = closest[1]
         else:

@@ -31,6 +31,12 @@ class Reference(NamedTuple):
 class ReferenceFilter(abc.ABC):
     """Base of the reference filters: one method to implement, two hooks."""
 
+    #: (positions, their smallest centre distance of two robots [m]) when the last
+    #: :meth:`filter` call measured every pair of these very positions with
+    #: :func:`~masnet_mj.metrics.min_pair_distance`'s arithmetic (the loop then reuses the
+    #: float); None when no filter does.
+    last_closest: tuple[np.ndarray, float] | None = None
+
     def reset(self) -> None:  # noqa: B027 - a hook, deliberately empty by default
         """Every robot takes part again (called at the start of every run)."""
 

@@ -308,8 +308,7 @@ class MinkSafety(ReferenceFilter):
         if self.fast_path and self._separable is not None:
             # alpha = approach_fraction(gains), kept while the gains stay the same.
             fast = self._separable.solve_gains(positions, targets, gains)
-            #: (positions, their smallest centre distance of two robots) if the closed form
-            #: measured it for these positions (see SeparableStep.closest); the loop reuses it.
+            # ReferenceFilter.last_closest: what the closed form measured (SeparableStep.closest).
             self.last_closest = self._separable.closest
             if fast is not None:
                 self.fast_solves += 1
