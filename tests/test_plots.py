@@ -147,6 +147,18 @@ def test_sweep_gets_distributions_ratios_and_grid_key(sweep, tmp_path, capsys):
     assert matplotlib.image.imread(tmp_path / "merit_h1_tail_mean.png").ndim == 3
 
 
+def test_quantities_of_different_units_get_a_panel_and_an_axis_each():
+    from masnet_mj.plots.sweep_figures import quantity_panels_figure
+
+    quantities = {"apart [m]": [1e-4, 2e-4, 3e-4], "wall time exact / discrete": [28.0, 31.0]}
+    fig = quantity_panels_figure(quantities, "C6: per-seed values", unity=False)
+    assert [ax.get_ylabel() for ax in fig.axes] == list(quantities)
+    # Metres on their own scale, not squashed under a ratio of ~30.
+    assert fig.axes[0].get_ylim()[1] < 1e-3
+    assert fig.axes[1].get_ylim()[0] > 1.0
+    assert [len(ax.collections) for ax in fig.axes] == [1, 1]  # each its own seeds' points
+
+
 def test_a_folder_that_is_neither_is_one_line_exit_2(tmp_path, capsys):
     code, _out, err = _plot([tmp_path, "--out", tmp_path / "figs"], capsys)
     assert code == 2

@@ -45,6 +45,27 @@ def _text(value: Any) -> str:
 def box_figure(groups: dict[str, list[float]], ylabel: str, title: str, unity: bool) -> Figure:
     """A box per group with its per-seed points jittered on top; a dashed line at 1 if ``unity``."""
     fig, (ax,) = style.new_figure((max(6.4, 1.4 * len(groups) + 2), 4.4))
+    _boxes(ax, groups, unity)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    return fig
+
+
+def quantity_panels_figure(quantities: dict[str, list[float]], title: str, unity: bool) -> Figure:
+    """One panel per quantity, each a box of its per-seed values on its own axis, labelled by
+    the quantity's name (which carries its unit): quantities of different units never share an
+    axis. A dashed line at 1 in every panel if ``unity``."""
+    fig, axes = style.new_figure((max(4.0, 3.2 * len(quantities)), 4.4), ncols=len(quantities))
+    for ax, (name, values) in zip(axes, quantities.items(), strict=True):
+        _boxes(ax, {name: values}, unity)
+        ax.set_xticks([])
+        ax.set_ylabel(name)
+    fig.suptitle(title)
+    return fig
+
+
+def _boxes(ax: Any, groups: dict[str, list[float]], unity: bool) -> None:
+    """A box per group on ``ax`` and its points; a log axis if they span decades."""
     labels = list(groups)
     data = [[v for v in groups[k] if math.isfinite(v)] for k in labels]
     ax.boxplot(data, showfliers=False, widths=0.5)
@@ -56,9 +77,6 @@ def box_figure(groups: dict[str, list[float]], ylabel: str, title: str, unity: b
         ax.set_yscale("log")
     if unity:
         ax.axhline(1.0, color="k", ls="--", lw=0.8)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    return fig
 
 
 def merit_groups(sweep: SweepData, metric: str) -> dict[str, list[float]]:

@@ -12,7 +12,7 @@ from masnet_mj.plots.run_figures import (
     overlay_figure,
     workloads_figure,
 )
-from masnet_mj.plots.sweep_figures import box_figure
+from masnet_mj.plots.sweep_figures import quantity_panels_figure
 from masnet_mj.reproduce.claims import Claim, Runs, judge
 from masnet_mj.reproduce.study import VARIANTS
 
@@ -48,7 +48,8 @@ def write_figures(runs: Runs, claims: list[Claim], out: Path) -> list[Path]:
     for claim in claims:
         title = f"{claim.key}: per-seed values ({seeds} seeds)"
         unity = claim.key in ("C3", "C4")
-        figures[_claim_stem(claim)] = box_figure(claim.values, "value", title, unity=unity)
+        # One panel per quantity: a claim's quantities have their own units.
+        figures[_claim_stem(claim)] = quantity_panels_figure(claim.values, title, unity=unity)
     written = []
     for stem, fig in figures.items():
         written += style.save(fig, out / "figures", stem)
