@@ -201,7 +201,7 @@ class TickState:
         :class:`~masnet_mj.voronoi.LazyCells`: one qhull call per tick), else computed on first
         access (:attr:`~masnet_mj.voronoi.VoronoiDiagram.cells`: up to 50 robots
         :func:`~masnet_mj.voronoi.bounded_voronoi`'s to the bit, above it cut from the arena);
-        None when two robots coincide (no diagram exists).
+        None if qhull fails on the positions.
         """
         if self.policy_cells is not None:
             return list(self.policy_cells)

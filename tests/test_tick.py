@@ -48,3 +48,30 @@ def test_every_field_is_set_and_the_state_stays_frozen() -> None:
     again = dataclasses.replace(state, h1=2.0, extra={"gas_remaining": 1.0})
     assert again.h1 == 2.0 and again.extra == {"gas_remaining": 1.0} and again.h2 == state.h2
     assert len(state.cells or []) == 2  # cached_property still has the instance dict
+
+
+def test_cells_without_the_policys_are_the_arenas_voronoi_cells_at_any_size() -> None:
+    # No policy cells: up to 50 robots bounded_voronoi's to the bit, above it cut from the
+    # arena by the plain diagram (equal within rounding).
+    from masnet_mj.voronoi import bounded_voronoi
+
+    rng = np.random.default_rng(2)
+    for n, size in ((12, 1.0), (80, 2.0)):
+        positions = rng.uniform(0.01, 0.99 * size, (n, 2))
+        cells = _state(positions=positions, arena_size=size).cells
+        reference = bounded_voronoi(positions, size).cells
+        assert cells is not None and len(cells) == n
+        for got, expected in zip(cells, reference, strict=True):
+            if n <= 50:
+                np.testing.assert_array_equal(got, expected)
+            else:
+                assert len(got) == len(expected)
+                distance = np.abs(got[:, None] - expected[None]).max(axis=2).min(axis=1)
+                assert distance.max() < 1e-12 * size
+    # Two robots at one point: qhull drops one from the plain diagram, so the mirror's cells.
+    positions = rng.uniform(0.01, 0.99, (60, 2))
+    positions[1] = positions[0]
+    cells = _state(positions=positions).cells
+    assert cells is not None
+    for got, expected in zip(cells, bounded_voronoi(positions, 1.0).cells, strict=True):
+        np.testing.assert_array_equal(got, expected)
