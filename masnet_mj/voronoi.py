@@ -279,7 +279,8 @@ def _clipped_cells(points: np.ndarray, size: float) -> list[np.ndarray] | None:
     """The cells clipped to the square, each the square cut by the half-planes of its plain
     diagram's ridges (:mod:`~masnet_mj.halfplanes`): a cell is the intersection of the
     half-planes of its Delaunay neighbours, and within the square that is its clipped cell.
-    About 4 ms at 1000 generators, where the full mirror's qhull of 5000 points is ~25 ms.
+    6-8 ms at 1000 generators with the tick's ridges cached (11-12 ms with qhull), where the
+    full mirror's qhull of 5000 points alone is ~25 ms (docs/swarm.md).
 
     A pair that qhull's merging drops (near-co-circular generators) has a ridge of length
     ~0, whose half-plane cuts nothing; a pair too many cuts nothing either. None where a
