@@ -12,7 +12,7 @@ multipliers have the optimum's signs (the KKT conditions: it is then the unique 
 Otherwise the interior point's answer stands (within piqp's tolerance, 1e-12). Groups of at
 most :data:`DENSE_POLISH_DOFS` dofs are polished with dense arrays and a Cholesky factor, the
 rest with SuperLU: the same steps, where scipy.sparse's per-call overhead would otherwise cost
-more than the arithmetic (swarm-100's packed crowd: ~200 dofs, 0.65 -> 0.1 ms per round).
+more than the arithmetic (swarm-100's packed crowd: ~200 dofs, 0.6 -> 0.13-0.4 ms a round).
 
 Plain numpy, scipy and piqp: neither mujoco nor mink is imported here.
 """
