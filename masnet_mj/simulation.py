@@ -276,6 +276,8 @@ class Simulation:
                 remove_from_collisions(self.world, robot)
                 self.safety.remove(robot)  # and no reference keeps clear of it
             episode.trackers["tracker"] = self._tracker()
+        # Robots whose motors are off (failed, or not yet joined) coast: obstacles, not steered.
+        self.safety.drive(faults.working)
         tracker = episode.trackers.get("tracker", tracker)
         # A dropped sensor reads 0: it adds no workload and no weight to any centroid.
         readings = np.where(faults.reporting, readings, 0.0)

@@ -43,6 +43,12 @@ class ReferenceFilter(abc.ABC):
     def remove(self, robot: int) -> None:  # noqa: B027 - a hook, deliberately empty by default
         """Robot ``robot`` was removed from the scene (a fault): nobody keeps clear of it."""
 
+    def drive(self, driven: np.ndarray) -> None:  # noqa: B027 - a hook, deliberately empty
+        """Which robots follow their references from this tick on (their motors run), shape
+        (n,) bool. The others coast (a failed robot, one that has not joined yet): obstacles
+        that a filter keeps clear of where they will be, without steering them. Called at every
+        tick of a run with faults; :meth:`reset` drives every robot again."""
+
     @abc.abstractmethod
     def filter(
         self, positions: np.ndarray, velocities: np.ndarray, targets: np.ndarray, gains: np.ndarray

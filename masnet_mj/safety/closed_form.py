@@ -295,13 +295,19 @@ class SeparableStep:
             reports that itself).
         """
         step = self.task_scale * alpha[:, None] * (targets - positions - self.site_offset)
-        scaled = self.configuration_gain * positions
-        lo = np.maximum(self.lowest_step, self.lower_scaled - scaled)
-        hi = np.minimum(self.step_limit, self.upper_scaled - scaled)
+        lo, hi = self.box(positions)
         trusted = np.isfinite(step).all(axis=1) & (lo <= hi).all(axis=1)
         step = np.clip(step, lo, hi)
         step[~trusted] = 0.0
         return step, trusted
+
+    def box(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """VelocityLimit's and ConfigurationLimit's bounds on each dof's step, lo and hi,
+        each shape (n, 2) [m]; lo > hi where a robot is beyond its joint range."""
+        scaled = self.configuration_gain * positions
+        lo = np.maximum(self.lowest_step, self.lower_scaled - scaled)
+        hi = np.minimum(self.step_limit, self.upper_scaled - scaled)
+        return lo, hi
 
     def binding(
         self,

@@ -94,6 +94,7 @@ class GroupQp:
         positions: np.ndarray,
         targets: np.ndarray,
         alpha: np.ndarray,
+        fixed: np.ndarray | None = None,
     ) -> np.ndarray:
         """The group's velocity, solved apart from the other robots. Shape (k, 2) [m/s].
 
@@ -104,6 +105,8 @@ class GroupQp:
             positions: Every robot's position (slide-joint qpos). Shape (n, 2) [m].
             targets: Every robot's target. Shape (n, 2) [m].
             alpha: Every robot's task gain. Shape (n,).
+            fixed: Each member's step where the QP may not choose it (a coasting robot: both
+                bounds there), NaN where it may; None for none. Shape (k, 2) [m].
 
         Raises:
             GroupQpError: If the QP has no solution.
@@ -118,6 +121,10 @@ class GroupQp:
         gain = self.configuration_gain
         lo = np.maximum(self.lowest_step[members], gain * (self.lower[members] - p)).ravel()
         hi = np.minimum(self.step_limit[members], gain * (self.upper[members] - p)).ravel()
+        if fixed is not None:  # lo = hi: the step is given, not chosen
+            given = fixed.ravel()
+            lo = np.where(np.isnan(given), lo, given)
+            hi = np.where(np.isnan(given), hi, given)
         # A robot beyond its joint range has an empty box: mink's QP is infeasible then.
         if not np.isfinite(cost).all() or (lo > hi).any():
             raise GroupQpError(f"the QP of a group of {len(members)} robots has no solution")

@@ -77,7 +77,13 @@ class GroupedSolver:
         self.group_solves = self.largest_group = 0
 
     def solve(
-        self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray, removed: np.ndarray
+        self,
+        positions: np.ndarray,
+        targets: np.ndarray,
+        alpha: np.ndarray,
+        removed: np.ndarray,
+        coasting: np.ndarray | None = None,
+        coast: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Velocity per robot, shape (n, 2) [m/s], and which robots' groups failed, shape (n,)
         bool (see the module docstring).
@@ -87,13 +93,15 @@ class GroupedSolver:
             targets: The tasks' targets. Shape (n, 2) [m].
             alpha: Task gain per robot. Shape (n,).
             removed: Robots removed by a fault, which have no rows. Shape (n,) bool.
+            coasting: Robots nobody steers (motors off): obstacles whose step is ``coast``,
+                given, not chosen; None for none. Shape (n,) bool.
+            coast: Their steps this tick (the others' are not read). Shape (n, 2) [m].
         """
         separable, n = self.separable, len(positions)
         step, trusted = separable.steps(positions, targets, alpha)
+        step, fixed = self._coasting(positions, step, coasting, coast)
         v = step / self.dt
-        pairs = pairs_within(positions, self.reach)
-        if removed.any():
-            pairs = pairs[~removed[pairs].any(axis=1)]
+        pairs = self._pairs(positions, removed, coasting)
         first, second = pairs[:, 0], pairs[:, 1]
         radius_sum = self.hull_radius[first] + self.hull_radius[second]
         labels = self._starting_groups(positions, step, pairs, radius_sum)
@@ -121,7 +129,7 @@ class GroupedSolver:
                 members_by_group(labels, groups), pairs_by_group(labels, pairs, groups), strict=True
             ):
                 v[members], held[members] = self._solve_group(
-                    members, inside, positions, targets, alpha
+                    members, inside, positions, targets, alpha, fixed
                 )
                 step[members] = np.where(held[members, None], 0.0, v[members] * self.dt)
         tight = pairs[separable.binding(positions, step, first, second, radius_sum)]
@@ -183,6 +191,38 @@ class GroupedSolver:
         alone = np.repeat([1, 0], [len(tight), len(joined)])
         self.seeds.remember(both, np.where(near, SEED_TICKS, alone))
 
+    def _pairs(
+        self, positions: np.ndarray, removed: np.ndarray, coasting: np.ndarray | None
+    ) -> np.ndarray:
+        """The pairs within reach that may have a row, shape (m, 2) int: none with a removed
+        robot, nor of two coasting robots (nobody steers either to keep them apart)."""
+        pairs = pairs_within(positions, self.reach)
+        if removed.any():
+            pairs = pairs[~removed[pairs].any(axis=1)]
+        if coasting is not None:
+            pairs = pairs[~coasting[pairs].all(axis=1)]
+        return pairs
+
+    def _coasting(
+        self,
+        positions: np.ndarray,
+        step: np.ndarray,
+        coasting: np.ndarray | None,
+        coast: np.ndarray | None,
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """The steps with each coasting robot's replaced by its ``coast`` clipped into its box
+        (a robot at a wall stops there), and those given steps, NaN for the steered robots
+        (shapes (n, 2) [m]; None without coasting robots). A non-finite coast (no velocity
+        known) is taken as 0."""
+        if coasting is None or coast is None:
+            return step, None
+        lo, hi = self.separable.box(positions)
+        given = np.minimum(
+            np.maximum(np.nan_to_num(coast, nan=0.0, posinf=0.0, neginf=0.0), lo), hi
+        )
+        fixed = np.where(coasting[:, None], given, np.nan)
+        return np.where(coasting[:, None], fixed, step), fixed
+
     def _solve_group(
         self,
         members: np.ndarray,
@@ -190,12 +230,15 @@ class GroupedSolver:
         positions: np.ndarray,
         targets: np.ndarray,
         alpha: np.ndarray,
+        fixed: np.ndarray | None = None,
     ) -> tuple[np.ndarray, bool]:
-        """One group's velocity, shape (k, 2) [m/s] (zero if failed), and whether it failed."""
+        """One group's velocity, shape (k, 2) [m/s] (zero if failed), and whether it failed;
+        ``fixed``: every robot's given step, NaN where the QP chooses it (or None)."""
         self.group_solves += 1
         self.largest_group = max(self.largest_group, len(members))
         try:
-            v = self.qp.solve(members, pairs, positions, targets, alpha)
+            given = None if fixed is None else fixed[members]
+            v = self.qp.solve(members, pairs, positions, targets, alpha, given)
         except (GroupQpError, ValueError, np.linalg.LinAlgError):
             return np.zeros((len(members), 2)), True
         if not np.all(np.isfinite(v)):

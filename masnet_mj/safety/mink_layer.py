@@ -136,8 +136,9 @@ class MinkSafety(ReferenceFilter):
         self.scene.configuration.update(self.scene.q)
         self._hull_radius = model.geom_size[np.asarray(hull_geoms, dtype=int), 0].copy()
         self._hull_geoms = np.asarray(hull_geoms, dtype=np.intp)
-        # Robots removed from the scene by a fault.
+        # Robots removed from the scene by a fault, and those that coast (None: none; drive()).
         self._removed = np.zeros(len(self.qpos_adr), dtype=bool)
+        self._coasting: np.ndarray | None = None
         self._build_closed_form()
         self._grouped = False
         self.grouped = grouped
@@ -257,9 +258,18 @@ class MinkSafety(ReferenceFilter):
         return self.tuning.detection_distance
 
     def reset(self) -> None:
-        """Every robot takes part again: no pair's rows are dropped."""
+        """Every robot takes part again: no pair's rows are dropped, every robot is driven."""
         self._removed[:] = False
+        self._coasting = None
         self._drop_pairs()
+
+    def drive(self, driven: np.ndarray) -> None:
+        """See :meth:`ReferenceFilter.drive`. A coasting robot's step is its velocity times the
+        control period, given to the QP as both its bounds (the grouped path, whatever the
+        robot count; one coasting robot with another has no row, nobody steering them). A
+        scene without the closed form (no grouped path) steers them as driven."""
+        coasting = ~np.asarray(driven, dtype=bool)
+        self._coasting = coasting if coasting.any() else None
 
     def remove(self, robot: int) -> None:
         """Drop every collision row with robot ``robot``, in the whole-scene QP, the closed
@@ -296,6 +306,17 @@ class MinkSafety(ReferenceFilter):
             gains: The policy's factor on kp per robot. Shape (n,).
         """
         started = time.perf_counter()
+        coasting = self._coasting if self._groups is not None else None
+        if coasting is not None:
+            alpha = self.approach_fraction(gains)
+            v, held = self._solve_grouped(positions, targets, alpha, velocities * self.dt)
+            v[held] = 0.0
+            return Reference(
+                positions=positions + v * self.dt,
+                velocities=v,
+                failed=bool(held.any()),
+                solve_ms=_ms_since(started),
+            )
         if self.grouped:
             v, held = self._solve_grouped(positions, targets, self.approach_fraction(gains))
             v[held] = 0.0
@@ -333,13 +354,19 @@ class MinkSafety(ReferenceFilter):
         )
 
     def _solve_grouped(
-        self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
+        self,
+        positions: np.ndarray,
+        targets: np.ndarray,
+        alpha: np.ndarray,
+        coast: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Velocity per robot, shape (n, 2) [m/s], and which robots' groups failed, shape (n,)
-        bool; see :mod:`~masnet_mj.safety.grouped`."""
+        bool; see :mod:`~masnet_mj.safety.grouped`. ``coast``: the coasting robots' steps,
+        shape (n, 2) [m], or None."""
         assert self._groups is not None
         solves = self._groups.group_solves
-        v, held = self._groups.solve(positions, targets, alpha, self._removed)
+        coasting = None if coast is None else self._coasting
+        v, held = self._groups.solve(positions, targets, alpha, self._removed, coasting, coast)
         if solves == self._groups.group_solves:
             self.fast_solves += 1
         else:
