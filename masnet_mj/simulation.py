@@ -224,13 +224,7 @@ class Simulation:
             part, h1, h2 = self._served(decision.served, positions, readings, episode)
         targets = decision.targets
         reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
-        # The safety layer's closed form may have measured every pair of these very positions
-        # with min_pair_distance's arithmetic (SeparableStep.closest): the same float, reused.
-        closest = self.safety.last_closest
-        if closest is not None and closest[0] is positions and metrics.pairwise(self.n):
-            min_pair_distance = closest[1]
-        else:
-            min_pair_distance = metrics.min_pair_distance(positions)
+        min_pair_distance = self._closest(positions, faults)
         return TickState(
             tick=tick,
             # tick / rate rather than the summed physics steps: exact, and the same on replay.
@@ -299,6 +293,18 @@ class Simulation:
     def _tracker(self) -> PartitionTracker:
         origin = (self.scenario.arena_size / 2,) * 2
         return PartitionTracker(self.sensors, self.cell_area, origin=origin)
+
+    def _closest(self, positions: np.ndarray, faults: FaultSchedule | None) -> float:
+        """The smallest centre distance of two robots in the scene [m]: a robot removed by a
+        fault collides with nothing, and no pair with it counts."""
+        if faults is not None and faults.removed:
+            return metrics.min_pair_distance(np.delete(positions, faults.removed, axis=0))
+        # The safety layer's closed form may have measured every pair of these very positions
+        # with min_pair_distance's arithmetic (SeparableStep.closest): the same float, reused.
+        closest = self.safety.last_closest
+        if closest is not None and closest[0] is positions and metrics.pairwise(self.n):
+            return closest[1]
+        return metrics.min_pair_distance(positions)
 
     def _act(self, episode: _Episode, state: TickState) -> None:
         """PD force toward the reference, the physics steps of one tick, then the sources."""

@@ -93,3 +93,25 @@ def test_a_removed_robot_collides_again_in_the_next_run():
     # Before the fault of the second run the hull collides as compiled.
     simulation.world.reset(first.positions_final, first.sources_final)
     assert simulation.world.model.geom_contype[hull] != 0
+
+
+def test_pairs_with_a_removed_robot_leave_the_smallest_robot_distance():
+    # Robots drive over robot 0's hull once it is removed (it collides with nothing): 3.7 mm
+    # from it in this run, which min_pair_distance reported before; only the scene's pairs count.
+    s = load_scenario(
+        "scenarios/paper-static-consensus.toml",
+        ["faults=[{kind='robot_fails', time=2.0, robot=0, remove=true}]"],
+    )
+    states = []
+    summary = Simulation(s).run(observers=[states.append]).summary()
+    after = [st for st in states if st.time >= 2.0]
+    every = [float(np.min(_distances(st.positions))) for st in after]
+    assert min(every) < 0.01  # robot 0 is driven over
+    assert summary["min_pair_distance"] > 0.044 and summary["robot_contacts"] == 0
+    for st in after[::50]:
+        assert st.min_pair_distance == pytest.approx(np.min(_distances(st.positions[1:])))
+
+
+def _distances(positions):
+    d = np.linalg.norm(positions[:, None] - positions[None], axis=2)
+    return d[np.triu_indices(len(positions), 1)]
