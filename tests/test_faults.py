@@ -115,3 +115,22 @@ def test_pairs_with_a_removed_robot_leave_the_smallest_robot_distance():
 def _distances(positions):
     d = np.linalg.norm(positions[:, None] - positions[None], axis=2)
     return d[np.triu_indices(len(positions), 1)]
+
+
+@pytest.mark.parametrize("probability", [1.0, 0.5])
+def test_failed_links_carry_no_workload(probability):
+    def encroaching(faults):
+        s = load_scenario(
+            "scenarios/paper-static-consensus.toml", [f"faults={faults}"], duration=4.0
+        )
+        states = []
+        Simulation(s).run(observers=[states.append])
+        return sum(st.encroaching for st in states)
+
+    intact = encroaching("[]")
+    failing = encroaching(f"[{{kind='links_fail', time=0.0, probability={probability}}}]")
+    assert intact > 1000
+    if probability == 1.0:
+        assert failing == 0  # no neighbour to encroach on: every robot runs CVT
+    else:
+        assert 0.5 * intact < failing < 0.9 * intact
