@@ -1,6 +1,6 @@
 """The grouped safety layer on the packed start of the shipped swarms, recorded and replayed.
 
-``record`` runs a swarm scenario (``scenarios/swarm-{300,1000}.toml``, robots packed in their
+``record`` runs a swarm scenario (``scenarios/swarm-{100,300,1000}.toml``, robots packed in their
 corner box as shipped, or ``--spread`` over the whole arena) through the simulation's own parts
 for ``--ticks`` control ticks and saves every safety call's inputs (positions, targets, gains)
 and answer (velocities) to an ``.npz``. ``replay`` feeds those inputs, in order, to a freshly
