@@ -150,13 +150,22 @@ def test_sweep_gets_distributions_ratios_and_grid_key(sweep, tmp_path, capsys):
 def test_quantities_of_different_units_get_a_panel_and_an_axis_each():
     from masnet_mj.plots.sweep_figures import quantity_panels_figure
 
-    quantities = {"apart [m]": [1e-4, 2e-4, 3e-4], "wall time exact / discrete": [28.0, 31.0]}
+    quantities = {
+        "apart [m]": [1e-4, 2e-4, 3e-4],
+        "wall time exact / discrete": [28.0, 31.0],
+        "speed BA [m/s]": [0.007, 0.0072],
+        "speed complete [m/s]": [0.016, 0.017, 0.018],
+    }
     fig = quantity_panels_figure(quantities, "C6: per-seed values", unity=False)
-    assert [ax.get_ylabel() for ax in fig.axes] == list(quantities)
+    assert [ax.get_ylabel() for ax in fig.axes] == ["[m]", "wall time exact / discrete", "[m/s]"]
     # Metres on their own scale, not squashed under a ratio of ~30.
     assert fig.axes[0].get_ylim()[1] < 1e-3
     assert fig.axes[1].get_ylim()[0] > 1.0
-    assert [len(ax.collections) for ax in fig.axes] == [1, 1]  # each its own seeds' points
+    # One unit, one axis: both speeds side by side, each with its own seeds' points.
+    speeds = fig.axes[2]
+    labels = [t.get_text() for t in speeds.get_xticklabels()]
+    assert labels == ["speed BA [m/s]", "speed complete [m/s]"]
+    assert [len(ax.collections) for ax in fig.axes] == [1, 1, 2]
 
 
 def test_a_folder_that_is_neither_is_one_line_exit_2(tmp_path, capsys):

@@ -4,6 +4,7 @@ scenario and grid point, of the paired ratios, and each figure of merit against 
 from __future__ import annotations
 
 import math
+import re
 from collections import defaultdict
 from collections.abc import Sequence
 from typing import Any
@@ -52,14 +53,21 @@ def box_figure(groups: dict[str, list[float]], ylabel: str, title: str, unity: b
 
 
 def quantity_panels_figure(quantities: dict[str, list[float]], title: str, unity: bool) -> Figure:
-    """One panel per quantity, each a box of its per-seed values on its own axis, labelled by
-    the quantity's name (which carries its unit): quantities of different units never share an
-    axis. A dashed line at 1 in every panel if ``unity``."""
-    fig, axes = style.new_figure((max(4.0, 3.2 * len(quantities)), 4.4), ncols=len(quantities))
-    for ax, (name, values) in zip(axes, quantities.items(), strict=True):
-        _boxes(ax, {name: values}, unity)
-        ax.set_xticks([])
-        ax.set_ylabel(name)
+    """One panel per unit, each a box per quantity of its per-seed values: quantities of
+    different units never share an axis, those of one unit do. A quantity's unit is the
+    bracketed end of its name ("tail speed BA [m/s]"); one without a unit has its own panel,
+    labelled by its name. A dashed line at 1 in every panel if ``unity``."""
+    panels: dict[str, dict[str, list[float]]] = defaultdict(dict)
+    for name, values in quantities.items():
+        unit = re.search(r"\[([^\]]+)\]$", name)
+        panels[f"[{unit.group(1)}]" if unit else name][name] = values
+    widths = [len(group) for group in panels.values()]
+    fig, axes = style.new_figure((max(4.0, 2.2 * sum(widths) + 1.0), 4.4), ncols=len(panels))
+    for ax, (label, group) in zip(axes, panels.items(), strict=True):
+        _boxes(ax, group, unity)
+        if len(group) == 1:
+            ax.set_xticks([])
+        ax.set_ylabel(label)
     fig.suptitle(title)
     return fig
 
