@@ -301,24 +301,18 @@ class MinkSafety(ReferenceFilter):
 
         Args:
             positions: Robot positions p. Shape (n, 2) [m].
-            velocities: Unused: mink works on positions; the PD law damps velocities.
+            velocities: Robot velocities, shape (n, 2) [m/s]: read only for the robots that
+                coast (:meth:`drive`), whose step is velocity times the period; mink works on
+                positions and the PD law damps velocities.
             targets: The policy's targets. Shape (n, 2) [m].
             gains: The policy's factor on kp per robot. Shape (n,).
         """
         started = time.perf_counter()
-        coasting = self._coasting if self._groups is not None else None
-        if coasting is not None:
-            alpha = self.approach_fraction(gains)
-            v, held = self._solve_grouped(positions, targets, alpha, velocities * self.dt)
-            v[held] = 0.0
-            return Reference(
-                positions=positions + v * self.dt,
-                velocities=v,
-                failed=bool(held.any()),
-                solve_ms=_ms_since(started),
-            )
-        if self.grouped:
-            v, held = self._solve_grouped(positions, targets, self.approach_fraction(gains))
+        # Coasting robots' steps (drive()): given to the group QPs, at any robot count.
+        coasting = self._coasting is not None and self._groups is not None
+        if self.grouped or coasting:
+            coast = velocities * self.dt if coasting else None
+            v, held = self._solve_grouped(positions, targets, self.approach_fraction(gains), coast)
             v[held] = 0.0
             return Reference(
                 positions=positions + v * self.dt,
