@@ -169,17 +169,23 @@ def _assert_same_polygon(got: np.ndarray, expected: np.ndarray, tolerance: float
     np.testing.assert_allclose(_area(got), _area(expected), rtol=0.0, atol=tolerance)
 
 
+def _clustered_layout(n: int, size: float, seed: int) -> np.ndarray:
+    """n generators in (0, size)^2, a quarter clustered against one wall and one corner (cells
+    that reach far); with an odd seed all packed in a corner. Shape (n, 2) [m]."""
+    points = np.random.default_rng(seed).uniform(0.0, size, (n, 2))
+    points[: n // 4] *= 0.2
+    if seed % 2:
+        points *= 0.2
+    return points
+
+
 @pytest.mark.parametrize(("n", "size"), [(60, 1.0), (300, 5.0), (1000, 9.0)])
 def test_cells_cut_from_the_square_are_the_mirrors(n: int, size: float) -> None:
     cut = 0
     for seed in range(4):
-        rng = np.random.default_rng(seed)
-        # Uniform; clustered against a wall and a corner; packed in a corner (cells that
-        # reach across most of the square, unbounded in the plain diagram).
-        points = rng.uniform(0.0, size, (n, 2))
-        points[: n // 4] *= 0.2
-        if seed % 2:
-            points *= 0.2
+        # Cells of the packed layouts reach across most of the square (unbounded in the
+        # plain diagram).
+        points = _clustered_layout(n, size, seed)
         diagram = VoronoiDiagram(points, size)
         cells = diagram.cells
         cut += diagram._full is None  # the mirror was never built
@@ -230,13 +236,7 @@ def test_cells_of_a_consensus_run_are_the_reference_cells_at_every_tick() -> Non
 def test_clipped_neighbours_equal_the_reference_on_random_layouts(n: int, size: float):
     used = 0
     for seed in range(8):
-        rng = np.random.default_rng(seed)
-        # Uniform, clustered against one wall and one corner (cells that reach far), and
-        # packed in a corner (most ridges run out of the square).
-        points = rng.uniform(0.0, size, (n, 2))
-        points[: n // 4] *= 0.2
-        if seed % 2:
-            points *= 0.2
+        points = _clustered_layout(n, size, seed)  # packed ones: most ridges leave the square
         diagram = VoronoiDiagram(points, size)
         used += diagram._full is None
         np.testing.assert_array_equal(diagram.neighbours, bounded_voronoi(points, size).neighbours)
