@@ -22,6 +22,7 @@ import numpy as np
 
 from masnet_mj.partition.cells import Partition
 from masnet_mj.partition.power import power_partition
+from masnet_mj.partition.raster import SensorGrid
 
 # Armijo's sufficient-increase fraction, and the step's growth after an accepted step and
 # shrink after a rejected one.
@@ -56,6 +57,7 @@ def equalize_weights(
     step: float,
     max_evaluations: int = 10,
     rtol: float = 1e-3,
+    grid: SensorGrid | None = None,
 ) -> Balance:
     """Dual ascent on the power weights until every workload is within ``rtol`` of the mean.
 
@@ -68,9 +70,11 @@ def equalize_weights(
         step: Where the ascent step starts (the last call's) [m^2 / (density m^2)].
         max_evaluations: Bound on the power assignments computed (at least 1).
         rtol: Stop when max_i |M_i - mu| <= rtol mu.
+        grid: The grid the sensors lie on, or None (the power cells read off the diagram's
+            ridges then, :func:`~masnet_mj.partition.power.power_assignment`).
     """
     w = np.asarray(weights, dtype=float) - np.mean(weights)
-    part, value = _dual(sensors, readings, robots, cell_area, w)
+    part, value = _dual(sensors, readings, robots, cell_area, w, grid)
     target = float(part.masses.sum()) / len(robots)
     evaluations = 1
     # Total mass 0 (no gas above the threshold): every workload is already equal (0) and the
@@ -82,7 +86,7 @@ def equalize_weights(
         # The gradient sums to 0 (the cells share all the mass), so the trial keeps mean 0; an
         # empty cell (M_i = 0) has the largest gradient mu and its weight rises fastest.
         trial = w + step * gradient
-        trial_part, trial_value = _dual(sensors, readings, robots, cell_area, trial)
+        trial_part, trial_value = _dual(sensors, readings, robots, cell_area, trial, grid)
         evaluations += 1
         if trial_value >= value + _ARMIJO * step * float(gradient @ gradient):
             w, part, value = trial, trial_part, trial_value
@@ -98,9 +102,10 @@ def _dual(
     robots: np.ndarray,
     cell_area: float,
     weights: np.ndarray,
+    grid: SensorGrid | None,
 ) -> tuple[Partition, float]:
     """The power cells for ``weights`` and the dual g(w)."""
-    part, cost = power_partition(sensors, readings, robots, weights, cell_area)
+    part, cost = power_partition(sensors, readings, robots, weights, cell_area, grid)
     target = part.masses.sum() / len(robots)
     value = float(readings @ cost) * cell_area + float(target * weights.sum())
     return part, value

@@ -7,6 +7,12 @@ Few robots are decided by a blocked brute force; many by a KD-tree and the lifti
 W = max_i w_i, robot i lifted to (x_i, y_i, sqrt(W - w_i)) and sensor j to (x_j, y_j, 0) are at
 squared distance |q_j - p_i|^2 + W - w_i, so the nearest lifted robot is the power-nearest one.
 Sensors within rounding of a tie are re-decided by the brute force, so both paths agree exactly.
+
+Sensors on a grid (a :class:`~masnet_mj.partition.raster.SensorGrid` passed in) are read off
+the power diagram's ridges row by row instead (:mod:`~masnet_mj.partition.power_ridges`,
+:func:`~masnet_mj.partition.raster.raster_nearest` with the brute force as its exact rule),
+the same assignment at a fraction of the KD-tree's cost (docs/consensus.md); a diagram the
+raster cannot trust falls back on the KD-tree.
 """
 
 from __future__ import annotations
@@ -15,6 +21,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from masnet_mj.partition.cells import Partition, partition
+from masnet_mj.partition.power_ridges import power_ridges
+from masnet_mj.partition.raster import TOLERANCE, SensorGrid, raster_nearest
 
 # As in :mod:`~masnet_mj.partition.nearest`: the brute force below, the KD-tree above.
 BRUTE_FORCE_MAX_ROBOTS = 32
@@ -64,7 +72,10 @@ def power_assignment_brute_force(
 
 
 def power_assignment(
-    sensors: np.ndarray, robots: np.ndarray, weights: np.ndarray
+    sensors: np.ndarray,
+    robots: np.ndarray,
+    weights: np.ndarray,
+    grid: SensorGrid | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Each sensor's power-nearest robot (equals :func:`power_assignment_brute_force`).
 
@@ -72,6 +83,7 @@ def power_assignment(
         sensors: Shape (m, 2) [m].
         robots: Shape (n, 2) [m].
         weights: Shape (n,) [m^2].
+        grid: The grid the sensors lie on (``SensorGrid.of(sensors)``), or None.
 
     Returns:
         Robot index per sensor (shape (m,) int) and its power cost (shape (m,) [m^2]).
@@ -81,6 +93,13 @@ def power_assignment(
     weights = np.asarray(weights, dtype=float)
     if len(robots) <= BRUTE_FORCE_MAX_ROBOTS or len(sensors) == 0:
         return power_assignment_brute_force(sensors, robots, weights)
+    if grid is not None:
+        rastered = _raster_assignment(grid, robots, weights)
+        if rastered is not None:  # its cost as the brute force rounds it, to the bit
+            assignment = rastered[0]
+            dx = sensors[:, 0] - robots[assignment, 0]
+            dy = sensors[:, 1] - robots[assignment, 1]
+            return assignment, dx * dx + dy * dy - weights[assignment]
     top = weights.max()
     lifted = np.column_stack([robots, np.sqrt(top - weights)])
     flat = np.column_stack([sensors, np.zeros(len(sensors))])
@@ -95,12 +114,43 @@ def power_assignment(
     return assignment, cost
 
 
+def _raster_assignment(
+    grid: SensorGrid, robots: np.ndarray, weights: np.ndarray
+) -> tuple[np.ndarray, int] | None:
+    """The power assignment read off the diagram's ridges and how many sensors the brute force
+    decided (:func:`~masnet_mj.partition.raster.raster_nearest`), or None where the raster cannot
+    trust the diagram (qhull fails, :func:`power_ridges` finds it unsound, or two generators
+    of a ridge are so close that rounding in the power costs could outweigh a sensor's
+    distance ``tolerance`` from their ridge)."""
+    xs, ys = grid.xs, grid.ys
+    reach = 2.0 * float(np.hypot(np.abs(xs).max(), np.abs(ys).max()))
+    tolerance = TOLERANCE * max(float(xs[-1] - xs[0]), float(ys[-1] - ys[0]))
+    try:
+        diagram = power_ridges(robots, weights, reach)
+    except ValueError:
+        return None
+    if not diagram.sound:
+        return None
+    # A sensor tolerance from the ridge of a and b has powers 2 |p_a - p_b| tolerance apart;
+    # the brute force's costs are rounded within ~1e-15 of their size (|q - p|^2 and |w|).
+    a, b = robots[diagram.pairs[:, 0]], robots[diagram.pairs[:, 1]]
+    scale = reach**2 + float(np.abs(weights).max())
+    if len(a) and 2.0 * np.hypot(*(a - b).T).min() * tolerance <= 1e-12 * scale:
+        return None
+
+    def exact(sx: np.ndarray, sy: np.ndarray) -> np.ndarray:
+        return power_assignment_brute_force(np.column_stack([sx, sy]), robots, weights)[0]
+
+    return raster_nearest(grid, robots, diagram.pairs, diagram.ends, tolerance, exact)
+
+
 def power_partition(
     sensors: np.ndarray,
     readings: np.ndarray,
     robots: np.ndarray,
     weights: np.ndarray,
     cell_area: float,
+    grid: SensorGrid | None = None,
 ) -> tuple[Partition, np.ndarray]:
     """The power cells' assignment, workloads and centroids, and each sensor's power cost.
 
@@ -110,10 +160,11 @@ def power_partition(
         robots: p_i. Shape (n, 2) [m].
         weights: w_i. Shape (n,) [m^2].
         cell_area: Delta A [m^2].
+        grid: The grid the sensors lie on, or None (see :func:`power_assignment`).
 
     Returns:
         The partition (an empty cell has mass 0 and its robot's position as centroid) and the
         power cost per sensor (shape (m,) [m^2]).
     """
-    assignment, cost = power_assignment(sensors, robots, weights)
+    assignment, cost = power_assignment(sensors, robots, weights, grid)
     return partition(sensors, readings, robots, cell_area, assignment=assignment), cost

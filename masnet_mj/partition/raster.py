@@ -29,6 +29,7 @@ numpy and scipy.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -97,7 +98,8 @@ def grid_assignment(
         return None
     if not diagram.sound:
         return None
-    return raster_nearest(grid, robots, diagram.pairs, diagram.ends, tolerance)
+    exact = _nearest_rule(robots)
+    return raster_nearest(grid, robots, diagram.pairs, diagram.ends, tolerance, exact)
 
 
 def raster_nearest(
@@ -106,8 +108,13 @@ def raster_nearest(
     pairs: np.ndarray,
     ends: np.ndarray,
     tolerance: float,
+    exact: Callable[[np.ndarray, np.ndarray], np.ndarray],
 ) -> tuple[np.ndarray, int]:
-    """Each sensor's nearest robot, by the brute-force rule, from the ridges between robots.
+    """Each sensor's nearest robot, by the brute-force rule ``exact``, from the robots' ridges.
+
+    The same reading works for any diagram whose ridge between robots a and b is a segment of
+    a line perpendicular to p_b - p_a, with b's side the one p_b - p_a points to: a power
+    diagram's too (:mod:`~masnet_mj.partition.power_ridges`), with ``exact`` its own rule.
 
     Args:
         grid: The sensors.
@@ -115,6 +122,7 @@ def raster_nearest(
         pairs: The two robots of each ridge. Shape (k, 2) int.
         ends: The ridges' end points. Shape (k, 2, 2) [m]: ridge, end, (x, y).
         tolerance: Sensors nearer than this to a ridge are decided by the exact rule [m].
+        exact: The exact rule: the robot of sensors (x, y), shapes (s,) [m], as (s,) int.
 
     Returns:
         Robot index per sensor, shape (nx * ny,) int; and how many sensors the exact rule
@@ -140,7 +148,7 @@ def raster_nearest(
     ]
     # The sensors near a ridge, and the first of each row, by the exact rule.
     sensors = np.unique(np.concatenate(near))
-    decided = _exact(xs[sensors % nx], ys[sensors // nx], robots)
+    decided = exact(xs[sensors % nx], ys[sensors // nx])
     first = decided[np.searchsorted(sensors, np.arange(ny) * nx)]
     row, left, right, column = _sorted_crossings(xs, robots, pairs, row, ridge, x, column)
     bad_rows = np.zeros(ny, dtype=bool)
@@ -151,7 +159,7 @@ def raster_nearest(
     rows = bad_rows.nonzero()[0]
     if len(rows):
         whole = (rows[:, None] * nx + np.arange(nx)).ravel()
-        assignment[whole] = _exact(xs[whole % nx], ys[whole // nx], robots)
+        assignment[whole] = exact(xs[whole % nx], ys[whole // nx])
         return assignment, len(np.union1d(sensors, whole))
     return assignment, len(sensors)
 
@@ -279,6 +287,6 @@ def _runs(
     return labels, starts
 
 
-def _exact(sx: np.ndarray, sy: np.ndarray, robots: np.ndarray) -> np.ndarray:
-    """The brute-force rule's robot for these sensors (``nearest_two``'s kernels equal it)."""
-    return nearest_two(sx, sy, robots)[0]
+def _nearest_rule(robots: np.ndarray) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """The brute-force rule's robot for sensors (x, y) (``nearest_two``'s kernels equal it)."""
+    return lambda sx, sy: nearest_two(sx, sy, robots)[0]

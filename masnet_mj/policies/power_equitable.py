@@ -22,6 +22,7 @@ from masnet_mj.field import sensor_readings
 from masnet_mj.layout import sensor_positions
 from masnet_mj.partition import Partition
 from masnet_mj.partition.equitable import equalize_weights
+from masnet_mj.partition.raster import SensorGrid
 from masnet_mj.policies.base import Decision, Observation, Policy
 from masnet_mj.policies.targets import cvt_targets
 
@@ -49,6 +50,7 @@ class PowerEquitablePolicy(Policy):
         super().__init__(scenario)
         self.n = scenario.robots.count
         self.sensors = sensor_positions(scenario)
+        self._grid = SensorGrid.of(self.sensors)  # the power cells read off their ridges
         self.cell_area = scenario.arena_size**2 / len(self.sensors)
         self.amplitudes = np.array(scenario.source_amplitudes())
         self.decays = np.array(scenario.source_decays())
@@ -79,6 +81,7 @@ class PowerEquitablePolicy(Policy):
             self._step,
             max_evaluations=EVALUATIONS_PER_TICK,
             rtol=WORKLOAD_RTOL,
+            grid=self._grid,
         )
         self.weights, self._step, self.power_cells = (
             balance.weights,
