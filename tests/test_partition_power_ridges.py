@@ -1,8 +1,11 @@
 """The power diagram's ridges, and the power cells of a sensor grid read off them."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
+from masnet_mj.layout import sensor_positions
 from masnet_mj.partition import equitable
 from masnet_mj.partition import power as power_module
 from masnet_mj.partition.power import (
@@ -12,7 +15,10 @@ from masnet_mj.partition.power import (
 )
 from masnet_mj.partition.power_ridges import power_ridges
 from masnet_mj.partition.raster import SensorGrid
+from masnet_mj.scenario import load_scenario
 from masnet_mj.voronoi import ridges
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def _grid(nx: int, size: float) -> tuple[np.ndarray, SensorGrid]:
@@ -166,3 +172,17 @@ def test_the_grid_ascent_equals_the_brute_force_ascent(monkeypatch):
     start = power_assignment_brute_force(sensors, robots, np.zeros(80))[0]
     masses = np.bincount(start, weights=readings * area, minlength=80)
     assert spread < 0.5 * np.ptp(masses) / masses.mean()
+
+
+@pytest.mark.parametrize("shape", ["[40,250]", "[250,40]", "[7,300]"])
+def test_a_scenarios_rectangular_grid_gives_the_brute_force_cells(shape):
+    scenario = load_scenario(SCENARIOS / "swarm-100.toml", [f"sensors.grid={shape}"])
+    sensors = sensor_positions(scenario)
+    grid = SensorGrid.of(sensors)
+    assert grid is not None
+    rng = np.random.default_rng(1)
+    robots = rng.uniform(0, scenario.arena_size, (100, 2))
+    weights = rng.normal(0, 0.05, 100)
+    assert _raster_assignment(grid, robots, weights) is not None
+    fast, _ = power_assignment(sensors, robots, weights, grid)
+    np.testing.assert_array_equal(fast, power_assignment_brute_force(sensors, robots, weights)[0])
