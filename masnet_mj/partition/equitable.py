@@ -20,8 +20,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from masnet_mj.partition.cells import Partition
-from masnet_mj.partition.power import power_partition
+from masnet_mj.partition.cells import Partition, partition
+from masnet_mj.partition.power import power_assignment
 from masnet_mj.partition.raster import SensorGrid
 
 # Armijo's sufficient-increase fraction, and the step's growth after an accepted step and
@@ -74,26 +74,35 @@ def equalize_weights(
             ridges then, :func:`~masnet_mj.partition.power.power_assignment`).
     """
     w = np.asarray(weights, dtype=float) - np.mean(weights)
-    part, value = _dual(sensors, readings, robots, cell_area, w, grid)
-    target = float(part.masses.sum()) / len(robots)
+    cells, value = _dual(sensors, readings, robots, cell_area, w, grid)
+    target = float(cells.masses.sum()) / len(robots)
     evaluations = 1
     # Total mass 0 (no gas above the threshold): every workload is already equal (0) and the
     # dual is flat; keep the weights.
     while target > 0.0 and evaluations < max_evaluations:
-        gradient = target - part.masses
+        gradient = target - cells.masses
         if np.max(np.abs(gradient)) <= rtol * target:
             break
         # The gradient sums to 0 (the cells share all the mass), so the trial keeps mean 0; an
         # empty cell (M_i = 0) has the largest gradient mu and its weight rises fastest.
         trial = w + step * gradient
-        trial_part, trial_value = _dual(sensors, readings, robots, cell_area, trial, grid)
+        trial_cells, trial_value = _dual(sensors, readings, robots, cell_area, trial, grid)
         evaluations += 1
         if trial_value >= value + _ARMIJO * step * float(gradient @ gradient):
-            w, part, value = trial, trial_part, trial_value
+            w, cells, value = trial, trial_cells, trial_value
             step = min(step * _GROW, _STEP_RANGE[1])
         else:
             step = max(step * _SHRINK, _STEP_RANGE[0])
+    # The centroids of the cells kept only: the trials need their workloads alone.
+    part = partition(sensors, readings, robots, cell_area, assignment=cells.assignment)
     return Balance(weights=w, step=step, partition=part, evaluations=evaluations)
+
+
+class _Cells(NamedTuple):
+    """A trial's power cells: robot per sensor, shape (m,) int, and workloads, shape (n,)."""
+
+    assignment: np.ndarray
+    masses: np.ndarray
 
 
 def _dual(
@@ -103,9 +112,11 @@ def _dual(
     cell_area: float,
     weights: np.ndarray,
     grid: SensorGrid | None,
-) -> tuple[Partition, float]:
-    """The power cells for ``weights`` and the dual g(w)."""
-    part, cost = power_partition(sensors, readings, robots, weights, cell_area, grid)
-    target = part.masses.sum() / len(robots)
+) -> tuple[_Cells, float]:
+    """The power cells for ``weights`` (workloads as :func:`partition` sums them) and the
+    dual g(w)."""
+    assignment, cost = power_assignment(sensors, robots, weights, grid)
+    masses = np.bincount(assignment, weights=readings, minlength=len(robots)) * cell_area
+    target = masses.sum() / len(robots)
     value = float(readings @ cost) * cell_area + float(target * weights.sum())
-    return part, value
+    return _Cells(assignment, masses), value

@@ -10,7 +10,7 @@ Sensors within rounding of a tie are re-decided by the brute force, so both path
 
 Sensors on a grid (a :class:`~masnet_mj.partition.raster.SensorGrid` passed in) are read off
 the power diagram's ridges row by row instead (:mod:`~masnet_mj.partition.power_ridges`,
-:func:`~masnet_mj.partition.raster.raster_nearest` with the brute force as its exact rule),
+:func:`~masnet_mj.partition.raster.raster_nearest` with the KD-tree as its exact rule),
 the same assignment at a fraction of the KD-tree's cost (docs/consensus.md); a diagram the
 raster cannot trust falls back on the KD-tree.
 """
@@ -97,9 +97,15 @@ def power_assignment(
         rastered = _raster_assignment(grid, robots, weights)
         if rastered is not None:  # its cost as the brute force rounds it, to the bit
             assignment = rastered[0]
-            dx = sensors[:, 0] - robots[assignment, 0]
-            dy = sensors[:, 1] - robots[assignment, 1]
-            return assignment, dx * dx + dy * dy - weights[assignment]
+            # dx^2 + dy^2 - w in place, gathering with take (half the time of fancy indexing).
+            x, y = np.ascontiguousarray(robots.T)  # take is slow from a strided view
+            dx = sensors[:, 0] - x.take(assignment)
+            dy = sensors[:, 1] - y.take(assignment)
+            dx *= dx
+            dy *= dy
+            dx += dy
+            dx -= weights.take(assignment)
+            return assignment, dx
     top = weights.max()
     lifted = np.column_stack([robots, np.sqrt(top - weights)])
     flat = np.column_stack([sensors, np.zeros(len(sensors))])
@@ -139,7 +145,9 @@ def _raster_assignment(
         return None
 
     def exact(sx: np.ndarray, sy: np.ndarray) -> np.ndarray:
-        return power_assignment_brute_force(np.column_stack([sx, sy]), robots, weights)[0]
+        # The lifted KD-tree (no grid): the brute force's assignment, for a few thousand
+        # sensors in ~2 ms at 1000 robots where the brute force takes ~30.
+        return power_assignment(np.column_stack([sx, sy]), robots, weights)[0]
 
     return raster_nearest(grid, robots, diagram.pairs, diagram.ends, tolerance, exact)
 
