@@ -123,7 +123,7 @@ def power_assignment(
 def _raster_assignment(
     grid: SensorGrid, robots: np.ndarray, weights: np.ndarray
 ) -> tuple[np.ndarray, int] | None:
-    """The power assignment read off the diagram's ridges and how many sensors the brute force
+    """The power assignment read off the diagram's ridges and how many sensors the exact rule
     decided (:func:`~masnet_mj.partition.raster.raster_nearest`), or None where the raster cannot
     trust the diagram (qhull fails, :func:`power_ridges` finds it unsound, or two generators
     of a ridge are so close that rounding in the power costs could outweigh a sensor's

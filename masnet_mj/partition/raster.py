@@ -110,7 +110,7 @@ def raster_nearest(
     tolerance: float,
     exact: Callable[[np.ndarray, np.ndarray], np.ndarray],
 ) -> tuple[np.ndarray, int]:
-    """Each sensor's nearest robot, by the brute-force rule ``exact``, from the robots' ridges.
+    """Each sensor's robot by the rule ``exact`` (nearest or power-nearest), off the ridges.
 
     The same reading works for any diagram whose ridge between robots a and b is a segment of
     a line perpendicular to p_b - p_a, with b's side the one p_b - p_a points to: a power
