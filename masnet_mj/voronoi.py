@@ -164,12 +164,7 @@ def _ridges(points: np.ndarray, radius: float) -> Ridges:
     if len(ray):
         start = vor.vertices[ids[ray].max(axis=1)]
         a, b = points[pairs[ray, 0]], points[pairs[ray, 1]]
-        edge = b - a
-        normal = np.column_stack([-edge[:, 1], edge[:, 0]]) / np.hypot(*edge.T)[:, None]
-        outward = np.sign(np.einsum("ij,ij->i", 0.5 * (a + b) - points.mean(axis=0), normal))
-        reach = np.hypot(*start.T) + radius
-        ends[ray, 0] = start
-        ends[ray, 1] = start + (outward * reach)[:, None] * normal
+        ends[ray] = ray_segments(start, a, b, points.mean(axis=0), radius)
     finite = ids[(ids >= 0).all(axis=1)]
     length = np.linalg.norm(vor.vertices[finite[:, 0]] - vor.vertices[finite[:, 1]], axis=1)
     degree = np.bincount(ids[ids >= 0], minlength=len(vor.vertices))
@@ -178,6 +173,24 @@ def _ridges(points: np.ndarray, radius: float) -> Ridges:
     sound = every_generator and not ((length < _DEGENERATE_RIDGE).any() or (degree > 3).any())
     pairs.flags.writeable = ends.flags.writeable = False  # shared through the cache
     return Ridges(pairs, ends, bool(sound))
+
+
+def ray_segments(
+    start: np.ndarray, a: np.ndarray, b: np.ndarray, inside: np.ndarray, radius: float
+) -> np.ndarray:
+    """Unbounded ridges as segments, shape (r, 2, 2) [m]: each from its finite vertex ``start``
+    (shape (r, 2) [m]) perpendicular to its convex-hull edge from ``a`` to ``b`` (shapes (r, 2)
+    [m]), away from ``inside``, a point strictly inside the hull (shape (2,) or (r, 2) [m]),
+    and |start| + radius long, so past every point of the disk of ``radius`` about the origin.
+    """
+    edge = b - a
+    normal = np.column_stack([-edge[:, 1], edge[:, 0]]) / np.hypot(*edge.T)[:, None]
+    outward = np.sign(np.einsum("ij,ij->i", 0.5 * (a + b) - inside, normal))
+    reach = np.hypot(*start.T) + radius
+    segments = np.empty((len(start), 2, 2))
+    segments[:, 0] = start
+    segments[:, 1] = start + (outward * reach)[:, None] * normal
+    return segments
 
 
 class VoronoiDiagram:

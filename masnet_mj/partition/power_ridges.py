@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from masnet_mj.voronoi import Ridges
+from masnet_mj.voronoi import Ridges, ray_segments
 
 #: A diagram with a ridge shorter than this [m] is near-degenerate (as in
 #: :mod:`~masnet_mj.voronoi`): qhull's triangulated facets there depend on rounding.
@@ -70,8 +70,10 @@ def power_ridges(points: np.ndarray, weights: np.ndarray, radius: float) -> Ridg
     ends = np.empty((len(pairs), 2, 2))
     k = int(finite.sum())
     ends[:k, 0], ends[:k, 1] = vertex[facet[finite]], vertex[other[finite]]
-    ends[k:] = _rays(
-        points, vertex[facet[ray]], ends_of_edge[ray], simplices[facet[ray], opposite[ray]], radius
+    edge, third = ends_of_edge[ray], simplices[facet[ray], opposite[ray]]
+    # Away from the facet's third generator, which is on the inner side of a hull edge.
+    ends[k:] = ray_segments(
+        vertex[facet[ray]], points[edge[:, 0]], points[edge[:, 1]], points[third], radius
     )
     length = np.hypot(*(ends[:k, 1] - ends[:k, 0]).T)
     coplanar = hull.coplanar  # (point, facet, vertex) per point qhull did not keep
@@ -97,21 +99,3 @@ def _power_vertices(points: np.ndarray, height: np.ndarray, triangles: np.ndarra
     x = (rhs_a * b[:, 1] - rhs_b * a[:, 1]) / det
     y = (a[:, 0] * rhs_b - b[:, 0] * rhs_a) / det
     return np.column_stack([x, y])
-
-
-def _rays(
-    points: np.ndarray, start: np.ndarray, edge: np.ndarray, third: np.ndarray, radius: float
-) -> np.ndarray:
-    """Unbounded ridges as segments, shape (r, 2, 2) [m]: from each ``start`` along the edge's
-    normal away from the facet's ``third`` generator, |start| + radius long (so past every
-    point of the disk)."""
-    a, b = points[edge[:, 0]], points[edge[:, 1]]
-    along = b - a
-    normal = np.column_stack([-along[:, 1], along[:, 0]]) / np.hypot(*along.T)[:, None]
-    # The third generator is on the inner side of a hull edge (strictly: not collinear).
-    outward = -np.sign(np.einsum("ij,ij->i", points[third] - a, normal))
-    reach = np.hypot(*start.T) + radius
-    segments = np.empty((len(start), 2, 2))
-    segments[:, 0] = start
-    segments[:, 1] = start + (outward * reach)[:, None] * normal
-    return segments
