@@ -115,7 +115,8 @@ class TickState:
         robot_contacts: Robot-robot contacts summed over all physics steps so far.
         field: The density, on the first tick and whenever it changed since the last; else
             None.
-        policy_cells: The exact cells if the policy computed them; read :attr:`cells`.
+        policy_cells: The cells the policy computed (:attr:`Decision.cells`); read
+            :attr:`cells`.
     """
 
     tick: int
@@ -195,7 +196,9 @@ class TickState:
 
     @cached_property
     def cells(self) -> list[np.ndarray] | None:
-        """The robots' exact Voronoi cells clipped to the arena, each shape (k, 2) [m].
+        """The cells the robots serve, clipped to the arena, each shape (k, 2) [m]: the exact
+        Voronoi cells, or a policy's own (``power-equitable``: its power cells, an empty one
+        shape (0, 2)).
 
         The policy's own when it has them (built now from its diagram if it handed on
         :class:`~masnet_mj.voronoi.LazyCells`: one qhull call per tick), else computed on first

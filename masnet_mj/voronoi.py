@@ -26,12 +26,15 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from functools import cached_property
-from typing import NamedTuple, overload
+from typing import TYPE_CHECKING, NamedTuple, overload
 
 import numpy as np
 from scipy.spatial import QhullError, Voronoi
 
 from masnet_mj.halfplanes import clip_square
+
+if TYPE_CHECKING:  # the power diagram's module imports this one
+    from masnet_mj.partition.power_ridges import PowerCells
 
 # Ridges shorter than this [m] are a shared corner, not a shared boundary (four co-circular
 # generators), and do not make two cells neighbours.
@@ -245,10 +248,11 @@ class VoronoiDiagram:
 
 
 class LazyCells(Sequence[np.ndarray]):
-    """A diagram's cells, built when first read: a policy that needs only the neighbours hands
-    these on, and an observer that draws the cells pays for them only on the ticks it draws."""
+    """A diagram's cells (Voronoi, or power: ``partition.power_ridges.PowerCells``), built when
+    first read: a policy that needs only the neighbours hands these on, and an observer that
+    draws the cells pays for them only on the ticks it draws."""
 
-    def __init__(self, diagram: VoronoiDiagram) -> None:
+    def __init__(self, diagram: VoronoiDiagram | PowerCells) -> None:
         self._diagram = diagram
 
     def __len__(self) -> int:

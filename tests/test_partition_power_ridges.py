@@ -13,10 +13,10 @@ from masnet_mj.partition.power import (
     power_assignment,
     power_assignment_brute_force,
 )
-from masnet_mj.partition.power_ridges import power_ridges
+from masnet_mj.partition.power_ridges import PowerCells, power_ridges
 from masnet_mj.partition.raster import SensorGrid
 from masnet_mj.scenario import load_scenario
-from masnet_mj.voronoi import ridges
+from masnet_mj.voronoi import VoronoiDiagram, ridges
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -186,3 +186,55 @@ def test_a_scenarios_rectangular_grid_gives_the_brute_force_cells(shape):
     assert _raster_assignment(grid, robots, weights) is not None
     fast, _ = power_assignment(sensors, robots, weights, grid)
     np.testing.assert_array_equal(fast, power_assignment_brute_force(sensors, robots, weights)[0])
+
+
+def _inside(polygon: np.ndarray, points: np.ndarray, slack: float) -> np.ndarray:
+    """Whether each point lies in the counter-clockwise convex polygon, within ``slack`` [m]."""
+    edge = np.roll(polygon, -1, axis=0) - polygon
+    rel = points[:, None, :] - polygon[None, :, :]
+    cross = edge[None, :, 0] * rel[:, :, 1] - edge[None, :, 1] * rel[:, :, 0]
+    return np.all(cross >= -slack * np.hypot(*edge.T)[None, :], axis=1)
+
+
+def _area(polygon: np.ndarray) -> float:
+    x, y = polygon.T
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+@pytest.mark.parametrize("n", [2, 40, 150])
+def test_power_cell_polygons_tile_the_arena_and_hold_their_sensors(n):
+    rng = np.random.default_rng(n)
+    size = 3.0
+    robots = rng.uniform(0, size, (n, 2))
+    weights = rng.normal(0, 0.05, n) * size**2
+    weights[: n // 10] -= 2.0 * size**2  # empty cells
+    cells = PowerCells(robots, weights, size).cells
+    assert len(cells) == n
+    sensors, _ = _grid(90, size)
+    assignment, _ = power_assignment_brute_force(sensors, robots, weights)
+    for i, cell in enumerate(cells):
+        mine = sensors[assignment == i]
+        if not len(cell):
+            assert not len(mine)  # an empty polygon serves no sensor
+            continue
+        assert _inside(cell, mine, 1e-9).all()
+        # ... and no other robot's sensor lies strictly inside it
+        others = sensors[assignment != i]
+        assert not _inside(cell, others, -1e-9).any()
+    assert sum(_area(c) for c in cells if len(c)) == pytest.approx(size**2, rel=1e-12)
+    if n > 10:
+        assert sum(not len(c) for c in cells) >= 1
+
+
+def test_power_cells_with_equal_weights_are_the_voronoi_cells():
+    rng = np.random.default_rng(5)
+    points = rng.uniform(0, 1, (80, 2))
+    power = PowerCells(points, np.full(80, 0.3), 1.0).cells
+    plain = VoronoiDiagram(points, 1.0).cells
+    for a, b in zip(power, plain, strict=True):
+        assert len(a) == len(b)
+        np.testing.assert_allclose(np.sort(a, axis=0), np.sort(b, axis=0), atol=1e-12)
+    # collinear robots have no power diagram: every pair cuts, and the cells still tile
+    line = np.column_stack([np.linspace(0.1, 0.9, 7), np.full(7, 0.5)])
+    strips = PowerCells(line, np.zeros(7), 1.0).cells
+    assert sum(_area(c) for c in strips) == pytest.approx(1.0, rel=1e-12)

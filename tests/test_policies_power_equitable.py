@@ -11,6 +11,7 @@ from masnet_mj.partition.power import power_partition
 from masnet_mj.placement import grid_sensors
 from masnet_mj.policies import PowerEquitablePolicy, policy_class
 from masnet_mj.scenario import Scenario, SensorConfig
+from masnet_mj.voronoi import VoronoiDiagram
 
 SOURCES = np.array([[0.3, 0.3], [0.3, 0.7], [0.7, 0.3], [0.7, 0.7]])
 
@@ -112,3 +113,26 @@ def test_two_runs_of_one_simulation_agree(paper_run):
     simulation, result = paper_run
     again = simulation.run()
     np.testing.assert_array_equal(again.positions_final, result.positions_final)
+
+
+def test_the_cells_a_run_draws_are_the_power_cells_its_robots_serve():
+    scenario = load_scenario(
+        "scenarios/paper-static-cvt.toml",
+        ["policy.algorithm=power-equitable", "safety.mode=none"],
+        duration=2.0,
+    )
+    seen = []
+    Simulation(scenario).run(observers=[lambda state: seen.append(state) if state.final else None])
+    state = seen[-1]
+    cells = state.cells
+    assert cells is not None and len(cells) == 12
+    sensors = Simulation(scenario).sensors
+    for i, cell in enumerate(cells):
+        mine = sensors[state.partition.assignment == i]
+        edge = np.roll(cell, -1, axis=0) - cell
+        rel = mine[:, None, :] - cell[None, :, :]
+        cross = edge[None, :, 0] * rel[:, :, 1] - edge[None, :, 1] * rel[:, :, 0]
+        assert np.all(cross >= -1e-9)  # every served sensor inside its robot's polygon
+    # ... and they are not the Voronoi cells of the same positions
+    plain = VoronoiDiagram(state.positions, 1.0).cells
+    assert any(len(a) != len(b) or not np.allclose(a, b) for a, b in zip(cells, plain, strict=True))

@@ -7,6 +7,7 @@ most tests; the logging-rate tests record small in-process runs.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 from pathlib import Path
 
@@ -23,6 +24,8 @@ from rrd_helpers import (
 )
 
 from masnet_mj import recording
+from masnet_mj.simulation import Simulation
+from masnet_mj.voronoi import VoronoiDiagram
 
 DURATION = 1.5  # [s] simulated: 75 control ticks, 31 logged frames at 20 Hz
 HZ = 20.0
@@ -229,3 +232,26 @@ def test_recorder_rejects_logging_rate_that_is_not_positive_and_finite() -> None
         with pytest.raises(ValueError) as caught:
             recording.Recorder(info, recording.open_stream(), hz=hz)
         assert str(caught.value) == f"logging rate must be a positive number, got {hz}"
+
+
+def test_empty_cells_have_no_outline_and_the_others_stay_closed(tmp_path: Path) -> None:
+    # A policy's own cells may include empty ones (power-equitable's power cells): robot 0's
+    # cell is replaced by an empty polygon on every tick.
+    path = tmp_path / "empty.rrd"
+    sim = Simulation(small_scenario(0.2))
+    recorder = recording.Recorder(sim.info, recording.open_stream(rrd=path), hz=20.0)
+
+    def with_an_empty_cell(state) -> None:  # type: ignore[no-untyped-def]
+        cells = VoronoiDiagram(state.positions, state.arena_size).cells
+        recorder(dataclasses.replace(state, policy_cells=[np.zeros((0, 2)), *cells[1:]]))
+
+    sim.run(observers=[with_an_empty_cell])
+    recorder.close()
+    _, _, frames = Recording(path).rows("/arena/cells", "LineStrips2D:strips")
+    assert frames
+    for cells in frames:
+        assert len(cells) == sim.info.n_robots - 1
+        for strip in cells:
+            strip = np.array(strip)
+            assert len(strip) >= 4
+            np.testing.assert_array_equal(strip[0], strip[-1])

@@ -18,9 +18,12 @@ Voronoi diagram's (:func:`~masnet_mj.voronoi.ridges`). Plain numpy and scipy.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from masnet_mj.halfplanes import clip_square
 from masnet_mj.voronoi import Ridges, ray_segments
 
 #: A diagram with a ridge shorter than this [m] is near-degenerate (as in
@@ -86,6 +89,50 @@ def power_ridges(points: np.ndarray, weights: np.ndarray, radius: float) -> Ridg
     )
     pairs.flags.writeable = ends.flags.writeable = False
     return Ridges(pairs, ends, sound)
+
+
+class PowerCells:
+    """The power cells clipped to the square (0, size)^2, built on first access: what a
+    recording draws for a policy whose robots serve power cells
+    (:class:`~masnet_mj.voronoi.LazyCells` reads it).
+
+    Each cell is the square cut by the half-planes of the robot's power-diagram neighbours
+    (:func:`power_ridges`' pairs), {q : 2 q . (p_b - p_a) <= |p_b|^2 - w_b - |p_a|^2 + w_a}; a
+    robot with no ridge has an empty cell. For drawing, not for deciding: a near-degenerate
+    diagram is used as it is (qhull's triangulated facets keep every pair, a dropped one's
+    ridge being ~0 long), and without a diagram (fewer than 3 robots, collinear robots) every
+    pair cuts.
+
+    Args:
+        points: Robot positions p_i. Shape (n, 2) [m].
+        weights: Power weights w_i. Shape (n,) [m^2].
+        size: Side of the square [m].
+    """
+
+    def __init__(self, points: np.ndarray, weights: np.ndarray, size: float) -> None:
+        self._points = np.array(points, dtype=float)
+        self._weights = np.array(weights, dtype=float)
+        self.size = float(size)
+        self.n = len(self._points)
+
+    @cached_property
+    def cells(self) -> list[np.ndarray]:
+        """Counter-clockwise polygons, each shape (k, 2) [m]; shape (0, 2) where empty."""
+        p, w = self._points, self._weights
+        try:
+            pairs = power_ridges(p, w, 2.0 * self.size).pairs if self.n >= 3 else None
+        except ValueError:  # collinear robots: no diagram
+            pairs = None
+        if pairs is None:
+            pairs = np.column_stack(np.triu_indices(self.n, k=1)).astype(np.intp)
+        owner = np.concatenate([pairs[:, 0], pairs[:, 1]])
+        other = np.concatenate([pairs[:, 1], pairs[:, 0]])
+        normal = 2.0 * (p[other] - p[owner])
+        lifted = np.einsum("ij,ij->i", p, p) - w
+        cells = clip_square(self.size, self.n, owner, normal, lifted[other] - lifted[owner])
+        # A robot without a ridge has an empty cell (clip_square would leave it the square).
+        alone = np.bincount(owner, minlength=self.n) == 0
+        return [np.zeros((0, 2)) if alone[i] and self.n > 1 else c for i, c in enumerate(cells)]
 
 
 def _power_vertices(points: np.ndarray, height: np.ndarray, triangles: np.ndarray) -> np.ndarray:

@@ -56,10 +56,11 @@ class Decision(NamedTuple):
         targets: Target, gain on kp, mode and leader per robot.
         temporary_links: Robot pairs the policy linked this tick (consensus: Voronoi
             neighbours). Shape (p, 2) int.
-        cells: The robots' exact Voronoi cells clipped to the arena, if the policy has them
-            (else observers compute them on demand): a list, or a sequence that builds them on
-            first access from the policy's own diagram (:class:`~masnet_mj.voronoi.LazyCells`).
-            Each shape (k, 2) [m].
+        cells: The cells the robots serve as polygons clipped to the arena, if the policy has
+            them (else observers compute the Voronoi cells on demand): the exact Voronoi cells,
+            or the power cells (``power-equitable``; an empty cell has shape (0, 2)). A list, or
+            a sequence that builds them on first access from the policy's own diagram
+            (:class:`~masnet_mj.voronoi.LazyCells`). Each shape (k, 2) [m].
         served: The sensors each robot serves, when the policy assigns them itself rather
             than to the nearest robot (``power-equitable``: its power cells), computed from
             the observation's readings. The loop then measures the workloads, H1 and H2 on

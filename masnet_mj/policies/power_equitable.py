@@ -22,9 +22,11 @@ from masnet_mj.field import sensor_readings
 from masnet_mj.layout import sensor_positions
 from masnet_mj.partition import Partition
 from masnet_mj.partition.equitable import equalize_weights
+from masnet_mj.partition.power_ridges import PowerCells
 from masnet_mj.partition.raster import SensorGrid
 from masnet_mj.policies.base import Decision, Observation, Policy
 from masnet_mj.policies.targets import cvt_targets
+from masnet_mj.voronoi import LazyCells
 
 if TYPE_CHECKING:
     from masnet_mj.scenario import Scenario
@@ -51,7 +53,8 @@ class PowerEquitablePolicy(Policy):
         self.n = scenario.robots.count
         self.sensors = sensor_positions(scenario)
         self._grid = SensorGrid.of(self.sensors)  # the power cells read off their ridges
-        self.cell_area = scenario.arena_size**2 / len(self.sensors)
+        self.size = scenario.arena_size
+        self.cell_area = self.size**2 / len(self.sensors)
         self.amplitudes = np.array(scenario.source_amplitudes())
         self.decays = np.array(scenario.source_decays())
         self.threshold = scenario.field.threshold
@@ -88,8 +91,12 @@ class PowerEquitablePolicy(Policy):
             balance.step,
             balance.partition,
         )
-        # The robots serve their power cells: the loop measures H1 and H2 on them.
-        return Decision(cvt_targets(balance.partition.centroids), served=balance.partition)
+        # The robots serve their power cells: the loop measures H1 and H2 on them, and a
+        # recording draws their polygons (built only if it does).
+        cells = LazyCells(PowerCells(observation.positions, self.weights, self.size))
+        return Decision(
+            cvt_targets(balance.partition.centroids), cells=cells, served=balance.partition
+        )
 
     def _readings_for(self, sources: np.ndarray) -> np.ndarray:
         """The noiseless readings for the sources, recomputed only when they moved."""

@@ -251,7 +251,7 @@ class Recorder:
         self._add("arena/sensors", Component.CLASS_IDS, self._assignment_logged)
 
     def log_cells(self, state: TickState) -> None:
-        """Exact Voronoi cells clipped to the arena, when a robot moved by CELL_RELOG_DISTANCE.
+        """The cells (:attr:`TickState.cells`), when a robot moved by CELL_RELOG_DISTANCE.
 
         The state's cells are computed only then (:attr:`TickState.cells` is lazy); None, when
         robots coincide, logs nothing.
@@ -265,8 +265,9 @@ class Recorder:
         if cells is None:
             return
         self._cells_positions = state.positions.copy()
-        closed = np.concatenate([np.concatenate([cell, cell[:1]]) for cell in cells])
-        lengths = np.array([len(cell) + 1 for cell in cells])
+        drawn = [cell for cell in cells if len(cell)]  # an empty (power) cell has no outline
+        closed = np.concatenate([np.concatenate([cell, cell[:1]]) for cell in drawn])
+        lengths = np.array([len(cell) + 1 for cell in drawn])
         self._add("arena/cells", Component.STRIPS, closed, lengths)
 
     def log_links(self, positions: np.ndarray, temporary: np.ndarray) -> None:
