@@ -22,7 +22,7 @@ from scipy.spatial import cKDTree
 
 from masnet_mj.partition.cells import Partition, partition
 from masnet_mj.partition.power_ridges import power_ridges
-from masnet_mj.partition.raster import TOLERANCE, SensorGrid, raster_nearest
+from masnet_mj.partition.raster import SensorGrid, raster_nearest
 
 # As in :mod:`~masnet_mj.partition.nearest`: the brute force below, the KD-tree above.
 BRUTE_FORCE_MAX_ROBOTS = 32
@@ -128,9 +128,7 @@ def _raster_assignment(
     trust the diagram (qhull fails, :func:`power_ridges` finds it unsound, or two generators
     of a ridge are so close that rounding in the power costs could outweigh a sensor's
     distance ``tolerance`` from their ridge)."""
-    xs, ys = grid.xs, grid.ys
-    reach = 2.0 * float(np.hypot(np.abs(xs).max(), np.abs(ys).max()))
-    tolerance = TOLERANCE * max(float(xs[-1] - xs[0]), float(ys[-1] - ys[0]))
+    reach, tolerance = grid.reach(), grid.tolerance()
     try:
         diagram = power_ridges(robots, weights, reach)
     except ValueError:

@@ -79,6 +79,14 @@ class SensorGrid(NamedTuple):
             return None
         return cls(xs.copy(), ys.copy())
 
+    def reach(self) -> float:
+        """Radius about the origin of a disk holding every sensor, twice over [m]."""
+        return 2.0 * float(np.hypot(np.abs(self.xs).max(), np.abs(self.ys).max()))
+
+    def tolerance(self) -> float:
+        """:data:`TOLERANCE` of the grid's larger side: the raster's band about a ridge [m]."""
+        return TOLERANCE * max(float(self.xs[-1] - self.xs[0]), float(self.ys[-1] - self.ys[0]))
+
 
 def grid_assignment(
     grid: SensorGrid, robots: np.ndarray, reach: float, tolerance: float

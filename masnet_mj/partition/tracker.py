@@ -21,7 +21,7 @@ from masnet_mj.partition.nearest import (
     nearest_three_kdtree,
     nearest_two,
 )
-from masnet_mj.partition.raster import TOLERANCE, SensorGrid, grid_assignment
+from masnet_mj.partition.raster import SensorGrid, grid_assignment
 from masnet_mj.partition.regions import Regions
 
 # The tracker's cell moments are updated incrementally in floating point; every this many
@@ -115,8 +115,6 @@ class PartitionTracker:
         #: How many sensors the last update re-decided (from the ridges: by the exact rule).
         self.last_redecided = 0
         self._grid = SensorGrid.of(sensors) if raster else None
-        self._reach = 2.0 * float(np.hypot(*np.abs(sensors).max(axis=0))) if m else 0.0
-        self._raster_tolerance = TOLERANCE * float(np.ptp(sensors, axis=0).max()) if m else 0.0
         self.last_rastered = False  #: whether the last update assigned from the ridges
         self._certified = False  # whether the keys (and pairs) certify the assignment
 
@@ -159,7 +157,8 @@ class PartitionTracker:
         """The assignment from the Voronoi ridges, or None (see the class docstring)."""
         if self._grid is None or len(robots) <= BRUTE_FORCE_MAX_ROBOTS:
             return None
-        done = grid_assignment(self._grid, robots, self._reach, self._raster_tolerance)
+        grid = self._grid
+        done = grid_assignment(grid, robots, grid.reach(), grid.tolerance())
         if done is None:
             return None
         self._certified = False  # the keys no longer describe the assignment
