@@ -2,6 +2,7 @@
 
     python benchmarks/swarm_loop.py                       # every size, one subprocess each
     python benchmarks/swarm_loop.py --only 300 --ticks 5  # one size, in this process
+    python benchmarks/swarm_loop.py --set 'safety.coupling="split"'  # every size, split safety
 
 Prints ONE JSON object on stdout (progress on stderr). For each configuration, consensus with
 mink (``paper-static-consensus`` for 12 x 10^4, ``scenarios/swarm-{100,300,1000}.toml`` for
@@ -13,7 +14,7 @@ the same order as ``Simulation._decide`` and ``Simulation._act``:
   sources move; the shipped swarms' sources are static, read once before the run);
 - ``partition``: ``PartitionTracker.update``;
 - ``policy``: ``policy.decide`` (consensus: CVT targets, the workload step, Voronoi neighbours);
-- ``safety``: ``safety.filter`` (the mink layer, grouped above 50 robots);
+- ``safety``: ``safety.filter`` (the mink layer, grouped above 50 robots, or split);
 - ``observe``: the tick's metrics (H1, H2, centroid distance, closest pair);
 - ``pd``: ``control.pd_force``;
 - ``physics``: ``World.step`` (control.substeps physics steps, contacts counted);
@@ -119,16 +120,20 @@ def one_tick(sim: Simulation, episode: Any, s: Scenario) -> dict[str, float]:
     return watch.splits
 
 
-def bench_config(label: str, ticks: int, warmup: int, spread: bool) -> dict:
+def bench_config(
+    label: str, ticks: int, warmup: int, spread: bool, overrides: tuple[str, ...] = ()
+) -> dict:
     """Build the configuration's simulation, warm up, and time ``ticks`` ticks by stage.
 
     ``spread``: the robots start uniformly over the whole arena instead of their corner box.
+    ``overrides``: ``--set`` overrides of every configuration's scenario (``SECTION.KEY=VALUE``).
     """
     path = CONFIGS[label][0]
-    scenario = load_scenario(path)
+    scenario = load_scenario(path, list(overrides))
     if spread:
         size = scenario.arena_size
-        scenario = load_scenario(path, [f"robots.start_box=[[0, 0], [{size}, {size}]]"])
+        start = f"robots.start_box=[[0, 0], [{size}, {size}]]"
+        scenario = load_scenario(path, [*overrides, start])
     started = time.perf_counter()
     sim = Simulation(scenario)
     build = time.perf_counter() - started
@@ -149,6 +154,7 @@ def bench_config(label: str, ticks: int, warmup: int, spread: bool) -> dict:
     }
     return {
         "scenario": path.name,
+        "overrides": list(overrides),
         "start": "spread" if spread else "packed",
         "robots": scenario.robots.count,
         "sensors": len(sim.sensors),
@@ -161,55 +167,68 @@ def bench_config(label: str, ticks: int, warmup: int, spread: bool) -> dict:
     }
 
 
-def bench_starts(label: str, ticks: int, warmup: int, starts: tuple[str, ...]) -> dict:
+def bench_starts(
+    label: str, ticks: int, warmup: int, starts: tuple[str, ...], overrides: tuple[str, ...] = ()
+) -> dict:
     """Each of ``starts`` ("packed" as shipped, "spread"), and the process's peak memory."""
     report: dict = {
-        start: bench_config(label, ticks, warmup, start == "spread") for start in starts
+        start: bench_config(label, ticks, warmup, start == "spread", overrides) for start in starts
     }
     report["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return report
 
 
-def in_subprocess(label: str, ticks: int, warmup: int, starts: tuple[str, ...]) -> dict:
+def in_subprocess(
+    label: str, ticks: int, warmup: int, starts: tuple[str, ...], overrides: tuple[str, ...] = ()
+) -> dict:
     """:func:`bench_starts` in a fresh interpreter, so its peak memory is its own."""
     command = [sys.executable, __file__, "--only", label, "--ticks", str(ticks)]
     command += ["--warmup", str(warmup), "--starts", ",".join(starts)]
+    command += [f"--set={override}" for override in overrides]
     done = subprocess.run(command, capture_output=True, text=True, check=True)
     sys.stderr.write(done.stderr)
     return json.loads(done.stdout)[label]
 
 
 def run_all(
-    ticks: int | None = None, warmup: int = 3, starts: tuple[str, ...] | None = None
+    ticks: int | None = None,
+    warmup: int = 3,
+    starts: tuple[str, ...] | None = None,
+    overrides: tuple[str, ...] = (),
 ) -> dict:
     """Every configuration, each in its own subprocess, with the load average around them."""
     report: dict[str, Any] = {"loadavg_start": list(os.getloadavg())}
     for label, (_, default, default_starts) in CONFIGS.items():
-        report[label] = in_subprocess(label, ticks or default, warmup, starts or default_starts)
+        report[label] = in_subprocess(
+            label, ticks or default, warmup, starts or default_starts, overrides
+        )
     report["loadavg_end"] = list(os.getloadavg())
     return report
 
 
 def goals(report: dict) -> dict[str, bool | None]:
-    """Issue 11's goals that these figures decide, on the spread start (None: not measured)."""
+    """Issue 11's goals that these figures decide, on the spread start and on the packed one
+    (``..._packed``; None: not measured)."""
+    out: dict[str, bool | None] = {}
+    for start, suffix in (("spread", ""), ("packed", "_packed")):
 
-    def total(label: str) -> float | None:
-        spread = report.get(label, {}).get("spread")
-        return spread["total_ms"]["median"] if spread else None
+        def figure(label: str, stage: str | None = None, start: str = start) -> float | None:
+            measured = report.get(label, {}).get(start)
+            if not measured:
+                return None
+            return (measured["stages_ms"][stage] if stage else measured["total_ms"])["median"]
 
-    def safety(label: str) -> float | None:
-        spread = report.get(label, {}).get("spread")
-        return spread["stages_ms"]["safety"]["median"] if spread else None
-
-    big, small, guard = total("1000x1e6"), total("100x1e5"), safety("1000x1e6")
+        big, small = figure("1000x1e6"), figure("100x1e5")
+        guard = figure("1000x1e6", "safety")
+        out[f"full_tick_1000x1e6_le_100ms{suffix}"] = None if big is None else big <= 100.0
+        out[f"full_tick_100x1e5_le_5ms{suffix}"] = None if small is None else small <= 5.0
+        out[f"growth_1000_over_100_le_20{suffix}"] = (
+            None if big is None or not small else big / small <= 20
+        )
+        out[f"safety_1000_le_15ms{suffix}"] = None if guard is None else guard <= 15.0
     peak = report.get("1000x1e6", {}).get("peak_rss_mib")
-    return {
-        "full_tick_1000x1e6_le_100ms": None if big is None else big <= 100.0,
-        "full_tick_100x1e5_le_5ms": None if small is None else small <= 5.0,
-        "growth_1000_over_100_le_20": None if big is None or not small else big / small <= 20,
-        "safety_1000_le_15ms": None if guard is None else guard <= 15.0,
-        "peak_memory_1000x1e6_le_2GiB": None if peak is None else peak <= 2048,
-    }
+    out["peak_memory_1000x1e6_le_2GiB"] = None if peak is None else peak <= 2048
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -218,16 +237,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ticks", type=int, help="ticks timed (default per configuration)")
     parser.add_argument("--warmup", type=int, default=3, help="ticks run before timing")
     parser.add_argument("--starts", help="comma-separated: packed, spread (default per size)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override every configuration's scenario, e.g. --set safety.coupling='\"split\"'",
+    )
     args = parser.parse_args(argv)
     chosen = tuple(args.starts.split(",")) if args.starts else None
+    overrides = tuple(args.set)
     if args.only:
         _, default, starts = CONFIGS[args.only]
         ticks = args.ticks or default
         report: dict[str, Any] = {
-            args.only: bench_starts(args.only, ticks, args.warmup, chosen or starts)
+            args.only: bench_starts(args.only, ticks, args.warmup, chosen or starts, overrides)
         }
     else:
-        report = run_all(args.ticks, args.warmup, chosen)
+        report = run_all(args.ticks, args.warmup, chosen, overrides)
         report["goals"] = goals(report)
     print(json.dumps(report, indent=2))
     return 0

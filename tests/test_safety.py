@@ -40,7 +40,7 @@ def test_safety_defaults() -> None:
         (
             "speed = 0.1",
             "",
-            "safety.speed: unknown key. Available keys: mode, max_speed, min_distance",
+            "safety.speed: unknown key. Available keys: mode, max_speed, min_distance, coupling",
         ),
         (
             'mode = "mink"',

@@ -9,7 +9,9 @@ Modules: :mod:`~masnet_mj.safety.base` (the reference, the base, the two solver-
 references), :mod:`~masnet_mj.safety.tuning` (the gains, derived from the PD law),
 :mod:`~masnet_mj.safety.mink_layer` (the mink layer), :mod:`~masnet_mj.safety.closed_form`
 (its fast path), :mod:`~masnet_mj.safety.groups` and :mod:`~masnet_mj.safety.group_qp` (its
-grouped path: groups of interacting robots, and their QPs in numpy for daqp). The package is
+grouped path: groups of interacting robots, and their QPs in numpy for daqp),
+:mod:`~masnet_mj.safety.split` and :mod:`~masnet_mj.safety.planar_qp` (its split coupling:
+each robot's own QP, all solved at once). The package is
 the only part of masnet-mj that imports mink. The why and the measured figures are in
 docs/safety.md and docs/swarm.md.
 """

@@ -30,5 +30,6 @@ def make_reference_filter(scenario: Scenario, world: World) -> ReferenceFilter:
             # Above a few dozen robots, independent QPs per group of binding pairs beat one
             # whole-scene QP (docs/swarm.md); below, the whole scene is one small QP.
             grouped=world.n_robots > GROUPED_SAFETY_ABOVE,
+            coupling=scenario.safety.coupling,
         )
     raise ValueError(f"unknown safety mode {scenario.safety.mode!r}")  # pragma: no cover

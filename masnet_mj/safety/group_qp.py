@@ -154,19 +154,7 @@ class GroupQp:
         """CollisionAvoidanceLimit's rows over the group's dofs, shape (r, 2k) (sparse above
         :data:`SPARSE_ABOVE` robots), and bounds,
         shape (r,) [m of dq], for the pairs whose gap is below the detection distance."""
-        first, second = pairs[:, 0], pairs[:, 1]
-        offset = positions[second] - positions[first]
-        centre_distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
-        gap = centre_distance - self.hull_radius[first] - self.hull_radius[second]
-        near = gap < self.detection_distance
-        if not near.all():
-            gap, centre_distance, offset = gap[near], centre_distance[near], offset[near]
-            pairs = pairs[near]
-        if centre_distance.all():
-            normal = offset / centre_distance[:, None]
-        else:  # coincident centres: mju_normalize3 turns the zero normal into (1, 0, 0)
-            normal = offset / np.where(centre_distance > 0.0, centre_distance, 1.0)[:, None]
-            normal[centre_distance == 0.0] = [1.0, 0.0]
+        pairs, normal, bound = self.pair_rows(pairs, positions)
         # Row r: +normal on the first robot's two dofs, -normal on the second's.
         slot = 2 * np.searchsorted(members, pairs)
         columns = slot[:, [0, 0, 1, 1]] + np.array([0, 1, 0, 1])
@@ -180,7 +168,33 @@ class GroupQp:
         else:
             rows = np.zeros(shape)
             rows[np.arange(len(pairs))[:, None], columns] = values
+        return rows, bound
+
+    def pair_rows(
+        self, pairs: np.ndarray, positions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The collision rows n . (dq_a - dq_b) <= bound of the pairs whose gap is below the
+        detection distance: those pairs (a, b), shape (r, 2) int, the unit normals n from a to
+        b, shape (r, 2), and the bounds, shape (r,) [m of dq].
+
+        Args:
+            pairs: Robot index pairs that may be in range. Shape (m, 2) int.
+            positions: Every robot's position. Shape (n, 2) [m].
+        """
+        first, second = pairs[:, 0], pairs[:, 1]
+        offset = positions[second] - positions[first]
+        centre_distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
+        gap = centre_distance - self.hull_radius[first] - self.hull_radius[second]
+        near = gap < self.detection_distance
+        if not near.all():
+            gap, centre_distance, offset = gap[near], centre_distance[near], offset[near]
+            pairs = pairs[near]
+        if centre_distance.all():
+            normal = offset / centre_distance[:, None]
+        else:  # coincident centres: mju_normalize3 turns the zero normal into (1, 0, 0)
+            normal = offset / np.where(centre_distance > 0.0, centre_distance, 1.0)[:, None]
+            normal[centre_distance == 0.0] = [1.0, 0.0]
         # gain (gap - min_distance) / dt, negative within min_distance (the pair must separate,
         # ik_problem.SeparatingCollisionLimit); 0 for overlapping hulls, as mink's.
         bound = np.where(gap >= 0.0, self.row_scale * (gap - self.min_distance), 0.0)
-        return rows, bound
+        return pairs, normal, bound

@@ -23,6 +23,7 @@ from masnet_mj.safety.base import Reference, ReferenceFilter, hold
 from masnet_mj.safety.closed_form import SeparableStep
 from masnet_mj.safety.grouped import GroupedSolver
 from masnet_mj.safety.ik_problem import SOLVER, ActivePairs, IkProblem
+from masnet_mj.safety.split import SplitSolver
 from masnet_mj.safety.tuning import derive_tuning
 
 if TYPE_CHECKING:
@@ -66,6 +67,11 @@ class MinkSafety(ReferenceFilter):
       (its neighbours are then checked against a robot at rest, and join the group, held too,
       if a row with it binds).
 
+    - Split (``coupling="split"``, any robot count, where the grouped path is): each robot
+      solves its own QP of two dofs with a share of each pair's row, the two shares of a row
+      summing to it (:mod:`~masnet_mj.safety.split`): safe like the joint QP, cost about
+      linear in the robots, but more cautious than its optimum.
+
     The limits' gains are derived from the PD law that tracks the reference, so that the layer
     needs no further keys: see :func:`~masnet_mj.safety.tuning.derive_tuning`.
 
@@ -86,9 +92,11 @@ class MinkSafety(ReferenceFilter):
         grouped: Solve per group of interacting robots; a scene the closed form does not apply
             to (see :meth:`SeparableStep.build`), or whose robots are not copies of
             models/robot.xml, always takes the whole-scene QP.
+        coupling: ``"joint"`` (the QP's optimum, whole-scene or grouped) or ``"split"``.
 
     Raises:
-        MasnetError: If the QP solver is not installed or kd is not positive.
+        MasnetError: If the QP solver is not installed, kd is not positive, or the coupling is
+            split on a scene without the closed form.
     """
 
     def __init__(
@@ -106,6 +114,7 @@ class MinkSafety(ReferenceFilter):
         kd: float,
         fast_path: bool = True,
         grouped: bool = False,
+        coupling: str = "joint",
     ) -> None:
         if SOLVER not in qpsolvers.available_solvers:
             raise MasnetError(
@@ -140,8 +149,10 @@ class MinkSafety(ReferenceFilter):
         self._removed = np.zeros(len(self.qpos_adr), dtype=bool)
         self._coasting: np.ndarray | None = None
         self._build_closed_form()
+        #: "joint" (the optimum of mink's QP) or "split" (:mod:`~masnet_mj.safety.split`).
+        self.coupling = _checked_coupling(coupling, self._groups is not None)
         self._grouped = False
-        self.grouped = grouped
+        self.grouped = grouped or coupling == "split"
         #: Ticks solved by the closed form alone, and ticks that needed mink's QP (whole scene,
         #: or at least one group), since construction.
         self.fast_solves = self.qp_solves = 0
@@ -185,6 +196,7 @@ class MinkSafety(ReferenceFilter):
         self._groups = (
             None if separable is None else GroupedSolver(separable, self._hull_radius, self.tuning)
         )
+        self._split = None if self._groups is None else SplitSolver(self._groups)
 
     @classmethod
     def for_world(
@@ -198,6 +210,7 @@ class MinkSafety(ReferenceFilter):
         kd: float,
         fast_path: bool = True,
         grouped: bool = False,
+        coupling: str = "joint",
     ) -> MinkSafety:
         """The layer over a built world's robots (each tracked at its ``center`` site); the
         keyword arguments are the constructor's."""
@@ -214,6 +227,7 @@ class MinkSafety(ReferenceFilter):
             kd=kd,
             fast_path=fast_path,
             grouped=grouped,
+            coupling=coupling,
         )
 
     @property
@@ -357,15 +371,26 @@ class MinkSafety(ReferenceFilter):
         """Velocity per robot, shape (n, 2) [m/s], and which robots' groups failed, shape (n,)
         bool; see :mod:`~masnet_mj.safety.grouped`. ``coast``: the coasting robots' steps,
         shape (n, 2) [m], or None."""
-        assert self._groups is not None
+        assert self._groups is not None and self._split is not None
         solves = self._groups.group_solves
         coasting = None if coast is None else self._coasting
-        v, held = self._groups.solve(positions, targets, alpha, self._removed, coasting, coast)
+        solver = self._split if self.coupling == "split" else self._groups
+        v, held = solver.solve(positions, targets, alpha, self._removed, coasting, coast)
         if solves == self._groups.group_solves:
             self.fast_solves += 1
         else:
             self.qp_solves += 1
         return v, held
+
+
+def _checked_coupling(coupling: str, closed_form: bool) -> str:
+    """``coupling``, if the scene allows it: split needs the closed form's scene."""
+    if coupling == "split" and not closed_form:
+        raise MasnetError(
+            "safety.coupling = 'split' needs robots that are copies of models/robot.xml "
+            "(two slide joints, a sphere hull)"
+        )
+    return coupling
 
 
 def _ms_since(started: float) -> float:

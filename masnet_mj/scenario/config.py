@@ -34,6 +34,7 @@ SourceMotion = Literal["static", "drift", "evasive"]
 Graph = Literal["ba", "complete"]
 EncroachRule = Literal["random", "expected"]
 SafetyMode = Literal["none", "mink"]
+SafetyCoupling = Literal["joint", "split"]
 GasModel = Literal["analytic", "neutralization"]
 GasInitial = Literal["plumes", "empty"]
 
@@ -200,6 +201,10 @@ class SafetyConfig:
     mode: SafetyMode = "none"
     max_speed: float = field(default=0.1, metadata=meta(positive=True, doc="[m/s] per axis"))
     min_distance: float = field(default=0.005, metadata=meta(nonneg=True, doc="[m]"))
+    coupling: SafetyCoupling = field(
+        default="joint",
+        metadata=meta(doc="mink: one QP per group of robots in range, or each robot its own"),
+    )
 
     def __post_init__(self) -> None:
         check_fields(self, self.SECTION)
