@@ -17,7 +17,13 @@ from masnet_mj import safety
 from masnet_mj.exceptions import MasnetError
 from masnet_mj.safety import MinkSafety
 from masnet_mj.safety import split as split_path
-from masnet_mj.safety.split import _first_shares, _row_bounds, _row_owners, _shares_of_use
+from masnet_mj.safety.split import (
+    _first_shares,
+    _kept_points,
+    _row_bounds,
+    _row_owners,
+    _shares_of_use,
+)
 from masnet_mj.scenario import ROBOT_RADIUS, load_scenario
 from masnet_mj.simulation import Simulation
 
@@ -171,7 +177,8 @@ def test_the_two_shares_of_a_row_sum_to_it_and_a_robot_keeps_what_it_used() -> N
     bound = rng.uniform(-1e-4, 2e-3, r)
     intent = rng.uniform(-2e-3, 2e-3, (n, 2))
     steered = np.ones(n, dtype=bool)
-    mine = _first_shares(normal, bound, intent[pairs[:, 0]], intent[pairs[:, 1]])
+    zero = np.zeros((r, 2))
+    mine = _first_shares(normal, bound, intent[pairs[:, 0]], intent[pairs[:, 1]], zero, zero)
     owner, row_normal = _row_owners(pairs, normal, steered)
     row_bound = _row_bounds(pairs, normal, bound, steered, intent, mine)
     np.testing.assert_array_equal(owner, pairs.T.ravel())
@@ -194,6 +201,25 @@ def test_the_two_shares_of_a_row_sum_to_it_and_a_robot_keeps_what_it_used() -> N
     np.testing.assert_array_equal(kept[parting], mine[parting])  # not shared: unchanged
 
 
+def test_kept_points_break_no_row_and_only_the_robots_of_a_broken_row_stand_still() -> None:
+    # Robots 0 and 1 stepped toward each other last tick by more than their row now allows;
+    # robot 2 stepped away from robot 1; robot 3 is alone.
+    pairs = np.array([[0, 1], [1, 2]])
+    normal = np.array([[1.0, 0.0], [1.0, 0.0]])
+    bound = np.array([1e-4, 1e-4])
+    last = np.array([[1e-3, 0.0], [-1e-3, 0.0], [1e-3, 0.0], [5e-4, 5e-4]])
+    box = -np.full((4, 2), 2e-3), np.full((4, 2), 2e-3)
+    steered = active = np.ones(4, dtype=bool)
+    point = _kept_points(pairs, normal, bound, steered, np.zeros((4, 2)), last, active, *box)
+    np.testing.assert_array_equal(point, [[0.0, 0.0], [0.0, 0.0], last[2], last[3]])
+    closing = np.einsum("ij,ij->i", normal, point[pairs[:, 0]] - point[pairs[:, 1]])
+    assert np.all(closing <= bound)
+    # A last step outside today's box (a wall came within a step) is not kept either.
+    narrow = box[0], np.full((4, 2), 2e-4)
+    point = _kept_points(pairs, normal, bound, steered, np.zeros((4, 2)), last, active, *narrow)
+    np.testing.assert_array_equal(point[2:], np.zeros((2, 2)))
+
+
 def test_a_follower_keeps_pace_with_a_leader_that_moves_away(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -209,6 +235,15 @@ def test_a_follower_keeps_pace_with_a_leader_that_moves_away(
     monkeypatch.setattr(split_path, "ROUNDS", 1)
     once = layer(p).filter(p, np.zeros_like(p), targets, np.ones(2))
     assert once.velocities[0, 0] * split.dt == pytest.approx(bound, abs=1e-15)  # clipped to b
+    # The next tick starts from the steps it took: the follower keeps at least its pace.
+    monkeypatch.undo()
+    later = split.filter(p, np.zeros_like(p), targets, np.ones(2))
+    assert later.velocities[0, 0] >= ref.velocities[0, 0] - 1e-12
+    assert later.velocities[0, 0] > ref.velocities[0, 0] + 1e-6
+    assert_rows_hold(split, p, later.velocities)
+    split.reset()  # a new run starts from rest
+    again = split.filter(p, np.zeros_like(p), targets, np.ones(2))
+    np.testing.assert_array_equal(again.velocities, ref.velocities)
 
 
 def test_a_squeezed_robot_is_solved_jointly_with_its_neighbours() -> None:

@@ -276,6 +276,8 @@ class MinkSafety(ReferenceFilter):
         self._removed[:] = False
         self._coasting = None
         self._drop_pairs()
+        if self._split is not None:
+            self._split.reset()
 
     def drive(self, driven: np.ndarray) -> None:
         """See :meth:`ReferenceFilter.drive`. A coasting robot's step is its velocity times the

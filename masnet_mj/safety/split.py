@@ -62,6 +62,13 @@ class SplitSolver:
         #: Since construction: rounds of planar solves, robots that no shares left a step
         #: (solved jointly), and the joint QPs that took.
         self.rounds = self.squeezed = self.joint_solves = 0
+        #: The last tick's step per robot, shape (n, 2) [m] (zero at a run's start, and for a
+        #: held robot): a tick's first shares keep it feasible where they can.
+        self.last_step = np.zeros((len(self.metric), 2))
+
+    def reset(self) -> None:
+        """A new run: no last steps."""
+        self.last_step = np.zeros_like(self.last_step)
 
     def solve(
         self,
@@ -90,7 +97,11 @@ class SplitSolver:
         )
         lo, hi = separable.box(positions)
         both = steered[pairs].all(axis=1)
-        mine = _first_shares(normal, bound, intent[pairs[:, 0]], intent[pairs[:, 1]])
+        first, second = pairs[:, 0], pairs[:, 1]
+        point = _kept_points(pairs, normal, bound, steered, intent, self.last_step, active, lo, hi)
+        mine = _first_shares(
+            normal, bound, intent[first], intent[second], point[first], point[second]
+        )
         owner, row_normal = _row_owners(pairs, normal, steered)
         robots = np.flatnonzero(active & (np.bincount(owner, minlength=n) > 0))
         layout = _Layout(owner, robots)
@@ -121,6 +132,7 @@ class SplitSolver:
         squeezed = ~feasible & active
         if squeezed.any():
             self._solve_squeezed(squeezed, pairs, positions, targets, alpha, step, fixed, held)
+        self.last_step = np.where(held[:, None], 0.0, step)
         return step / separable.dt, held
 
     def _solve_squeezed(
@@ -160,16 +172,55 @@ class SplitSolver:
             given[ring] = np.nan if fixed is None else fixed[ring]
 
 
-def _first_shares(
-    normal: np.ndarray, bound: np.ndarray, intent_a: np.ndarray, intent_b: np.ndarray
+def _kept_points(
+    pairs: np.ndarray,
+    normal: np.ndarray,
+    bound: np.ndarray,
+    steered: np.ndarray,
+    intent: np.ndarray,
+    last: np.ndarray,
+    active: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
 ) -> np.ndarray:
-    """The first round's share c of each row n . (dq_a - dq_b) <= b, robot a's: half of the
-    room, shifted by the pair's intents (a intends to close n . s_a, b intends -n . s_b),
-    c = (b + n . s_a + n . s_b) / 2, clipped to [0, b] so that standing still meets both rows;
-    b / 2 where b < 0 (a pair within min_distance: both part). Shapes (r, 2), (r,), (r, 2),
-    (r, 2) -> (r,) [m of dq]."""
+    """A step per robot that its first shares will allow, shape (n, 2) [m]: its last step
+    where that is inside its box and every pair's row holds with both robots at their points,
+    else zero (standing still). Starting from the last steps, a robot of a row that the points
+    break stands still instead, until none is broken (robots only ever drop to zero, so this
+    ends); a coasting robot's point is its given step (``intent``). Shapes: ``pairs`` (r, 2)
+    int, ``normal`` (r, 2), ``bound`` (r,), ``steered`` and ``active`` (n,) bool, ``intent``,
+    ``last``, ``lo``, ``hi`` (n, 2)."""
+    a, b = pairs[:, 0], pairs[:, 1]
+    keeps = active & np.all((last >= lo) & (last <= hi), axis=1) & np.any(last != 0.0, axis=1)
+    while True:
+        point = np.where(keeps[:, None], last, 0.0)
+        point = np.where(steered[:, None], point, intent)
+        closing = np.einsum("ij,ij->i", normal, point[a] - point[b])
+        broken = (closing > bound) & (keeps[a] | keeps[b])
+        if not broken.any():
+            return point
+        keeps[a[broken]] = keeps[b[broken]] = False
+
+
+def _first_shares(
+    normal: np.ndarray,
+    bound: np.ndarray,
+    intent_a: np.ndarray,
+    intent_b: np.ndarray,
+    point_a: np.ndarray,
+    point_b: np.ndarray,
+) -> np.ndarray:
+    """A tick's first share c of each row n . (dq_a - dq_b) <= b, robot a's: half of the room,
+    shifted by the pair's intents (a intends to close n . s_a, b intends -n . s_b),
+    (b + n . (s_a + s_b)) / 2, clipped to [n . x_a, b + n . x_b] so that both robots' points x
+    (:func:`_kept_points`: the last step, or standing still) meet their shares; b / 2 where
+    that is empty (a pair within min_distance, both at rest: both must part). Shapes (r, 2),
+    (r,), then four (r, 2) -> (r,) [m of dq]."""
     toward = np.einsum("ij,ij->i", normal, intent_a + intent_b)
-    return np.where(bound >= 0.0, np.clip(0.5 * (bound + toward), 0.0, bound), 0.5 * bound)
+    lowest = np.einsum("ij,ij->i", normal, point_a)
+    highest = bound + np.einsum("ij,ij->i", normal, point_b)
+    share = np.minimum(np.maximum(0.5 * (bound + toward), lowest), highest)
+    return np.where(lowest <= highest, share, 0.5 * bound)
 
 
 def _shares_of_use(
