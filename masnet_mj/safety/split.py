@@ -34,6 +34,8 @@ Plain numpy and scipy: neither mujoco nor mink is imported here.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from masnet_mj.safety.closed_form import DAMPING
@@ -45,6 +47,18 @@ from masnet_mj.safety.planar_qp import solve_planar
 #: what the last round's steps used (:func:`_shares_of_use`), closing half of what a robot held
 #: back by its share could still gain each time (docs/safety.md has the measured effect).
 ROUNDS = 3
+
+
+class _Rows(NamedTuple):
+    """A tick's collision rows: the pairs (a, b), shape (r, 2) int, their unit normals from a
+    to b, shape (r, 2), and bounds, shape (r,) [m of dq]; which robots are steered, shape (n,)
+    bool, and every robot's intended step (a coasting robot's given one), shape (n, 2) [m]."""
+
+    pairs: np.ndarray
+    normal: np.ndarray
+    bound: np.ndarray
+    steered: np.ndarray
+    intent: np.ndarray
 
 
 class SplitSolver:
@@ -96,12 +110,38 @@ class SplitSolver:
             separable.task_scale * alpha[:, None] * (targets - positions - separable.site_offset)
         )
         lo, hi = separable.box(positions)
-        both = steered[pairs].all(axis=1)
         first, second = pairs[:, 0], pairs[:, 1]
         point = _kept_points(pairs, normal, bound, steered, intent, self.last_step, active, lo, hi)
         mine = _first_shares(
             normal, bound, intent[first], intent[second], point[first], point[second]
         )
+        feasible = self._solve_rounds(
+            _Rows(pairs, normal, bound, steered, intent), mine, active, target, lo, hi, step
+        )
+        step[held] = 0.0
+        squeezed = ~feasible & active
+        if squeezed.any():
+            self._solve_squeezed(squeezed, pairs, positions, targets, alpha, step, fixed, held)
+        self.last_step = np.where(held[:, None], 0.0, step)
+        return step / separable.dt, held
+
+    def _solve_rounds(
+        self,
+        rows: _Rows,
+        mine: np.ndarray,
+        active: np.ndarray,
+        target: np.ndarray,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        step: np.ndarray,
+    ) -> np.ndarray:
+        """:data:`ROUNDS` rounds of planar solves from the first shares ``mine`` (shape (r,)
+        [m of dq]), writing each solved robot's step into ``step`` (shape (n, 2) [m]); returns
+        which robots have one, shape (n,) bool. ``target``, ``lo``, ``hi``: every robot's
+        unconstrained step and box, shapes (n, 2) [m]; ``active``: the robots solved."""
+        pairs, normal, bound, steered, intent = rows
+        n = len(step)
+        both = steered[pairs].all(axis=1)
         owner, row_normal = _row_owners(pairs, normal, steered)
         robots = np.flatnonzero(active & (np.bincount(owner, minlength=n) > 0))
         layout = _Layout(owner, robots)
@@ -116,8 +156,7 @@ class SplitSolver:
             if not len(chosen):
                 break
             self.rounds += 1
-            row_bound = _row_bounds(pairs, normal, bound, steered, intent, mine)
-            bounds = layout.pad(row_bound, np.inf)
+            bounds = layout.pad(_row_bounds(pairs, normal, bound, steered, intent, mine), np.inf)
             some = robots[chosen]
             solution = solve_planar(
                 target[some], self.metric[some], lo[some], hi[some], normals[chosen], bounds[chosen]
@@ -128,12 +167,7 @@ class SplitSolver:
                     pairs, normal, bound, step, mine, both & feasible[pairs].all(axis=1)
                 )
                 solving = feasible[robots] & np.any(step[robots] != alone, axis=1)
-        step[held] = 0.0
-        squeezed = ~feasible & active
-        if squeezed.any():
-            self._solve_squeezed(squeezed, pairs, positions, targets, alpha, step, fixed, held)
-        self.last_step = np.where(held[:, None], 0.0, step)
-        return step / separable.dt, held
+        return feasible
 
     def _solve_squeezed(
         self,
