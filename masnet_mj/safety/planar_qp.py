@@ -70,6 +70,13 @@ def solve_planar(
     """
     x = np.minimum(np.maximum(target, lo), hi)
     feasible = np.ones(len(x), dtype=bool)
+    if normals.shape[1] > 1:
+        # The rows the box's optimum breaks most, first: those likely hold the optimum, which
+        # later rows then rarely break (fewer line searches; the optimum is the same).
+        excess = np.einsum("irk,ik->ir", normals, x) - bounds
+        order = np.argsort(-excess, axis=1, kind="stable")
+        normals = np.take_along_axis(normals, order[:, :, None], axis=1)
+        bounds = np.take_along_axis(bounds, order, axis=1)
     for slot in range(normals.shape[1]):
         normal, bound = normals[:, slot], bounds[:, slot]
         broken = np.flatnonzero(np.einsum("ij,ij->i", normal, x) > bound + TOLERANCE)
