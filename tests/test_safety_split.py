@@ -201,36 +201,44 @@ def test_the_two_shares_of_a_row_sum_to_it_and_a_robot_keeps_what_it_used() -> N
     np.testing.assert_array_equal(kept[parting], mine[parting])  # not shared: unchanged
 
 
-def test_kept_points_break_no_row_and_only_the_robots_of_a_broken_row_stand_still() -> None:
-    # Robots 0 and 1 stepped toward each other last tick by more than their row now allows;
-    # robot 2 stepped away from robot 1; robot 3 is alone.
+def test_a_kept_point_is_the_first_of_intent_last_step_and_rest_that_breaks_no_row() -> None:
+    # Robots 0 and 1 intend to close on each other by more than their row allows, but their
+    # last steps did not; robot 2 heads away from robot 1; robot 3 is alone.
     pairs = np.array([[0, 1], [1, 2]])
     normal = np.array([[1.0, 0.0], [1.0, 0.0]])
     bound = np.array([1e-4, 1e-4])
-    last = np.array([[1e-3, 0.0], [-1e-3, 0.0], [1e-3, 0.0], [5e-4, 5e-4]])
+    intent = np.array([[1e-3, 0.0], [-1e-3, 0.0], [1e-3, 0.0], [5e-4, 5e-4]])
+    last = np.array([[4e-5, 0.0], [-4e-5, 0.0], [0.0, 0.0], [0.0, 0.0]])
     box = -np.full((4, 2), 2e-3), np.full((4, 2), 2e-3)
     steered = active = np.ones(4, dtype=bool)
-    point = _kept_points(pairs, normal, bound, steered, np.zeros((4, 2)), last, active, *box)
-    np.testing.assert_array_equal(point, [[0.0, 0.0], [0.0, 0.0], last[2], last[3]])
+    point = _kept_points(pairs, normal, bound, steered, intent, last, active, *box)
+    np.testing.assert_array_equal(point, [last[0], last[1], intent[2], intent[3]])
     closing = np.einsum("ij,ij->i", normal, point[pairs[:, 0]] - point[pairs[:, 1]])
     assert np.all(closing <= bound)
-    # A last step outside today's box (a wall came within a step) is not kept either.
-    narrow = box[0], np.full((4, 2), 2e-4)
-    point = _kept_points(pairs, normal, bound, steered, np.zeros((4, 2)), last, active, *narrow)
-    np.testing.assert_array_equal(point[2:], np.zeros((2, 2)))
+    # A last step outside today's box (a wall came within a step) is not kept: at rest.
+    narrow = -np.full((4, 2), 3e-5), np.full((4, 2), 3e-5)
+    point = _kept_points(pairs, normal, bound, steered, intent, last, active, *narrow)
+    np.testing.assert_array_equal(point[:2], np.zeros((2, 2)))
+    # A coasting robot's point is its given step, whatever it breaks; its partner yields.
+    coasting = np.array([True, False, False, False])
+    point = _kept_points(pairs, normal, bound, ~coasting, intent, last, ~coasting, *box)
+    np.testing.assert_array_equal(point[0], intent[0])
+    np.testing.assert_array_equal(point[1], np.zeros(2))
 
 
 def test_a_follower_keeps_pace_with_a_leader_that_moves_away(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    # Robot 1 leads to the right; robot 0 follows, their gap (20 mm) within detection distance.
+    # Robot 1 leads to the right, slower than robot 0, which follows 20 mm behind (a gap within
+    # detection distance): their row binds at the steps alone.
     p = np.array([[0.40, 0.5], [0.46, 0.5]])
-    targets = np.array([[0.90, 0.5], [0.96, 0.5]])
+    targets = np.array([[0.90, 0.5], [0.4725, 0.5]])
     split = layer(p)
     ((_, _, _, bound),) = pair_rows(split, p)
     ref = split.filter(p, np.zeros_like(p), targets, np.ones(2))
     assert_rows_hold(split, p, ref.velocities)
-    # Standing still, robot 1 would leave robot 0 the row's whole room; moving away, more.
+    # Standing still, robot 1 would leave robot 0 the row's room; moving away, more.
+    assert ref.velocities[1, 0] > 0.0
     assert ref.velocities[0, 0] * split.dt > bound * 1.5
     monkeypatch.setattr(split_path, "ROUNDS", 1)
     once = layer(p).filter(p, np.zeros_like(p), targets, np.ones(2))
@@ -238,12 +246,25 @@ def test_a_follower_keeps_pace_with_a_leader_that_moves_away(
     # The next tick starts from the steps it took: the follower keeps at least its pace.
     monkeypatch.undo()
     later = split.filter(p, np.zeros_like(p), targets, np.ones(2))
-    assert later.velocities[0, 0] >= ref.velocities[0, 0] - 1e-12
     assert later.velocities[0, 0] > ref.velocities[0, 0] + 1e-6
     assert_rows_hold(split, p, later.velocities)
     split.reset()  # a new run starts from rest
     again = split.filter(p, np.zeros_like(p), targets, np.ones(2))
     np.testing.assert_array_equal(again.velocities, ref.velocities)
+
+
+def test_robots_whose_rows_hold_at_their_own_steps_take_them() -> None:
+    # Two convoys: in one (0, 1) both robots head right at full speed, so their row holds at
+    # the steps alone; in the other (2, 3) the follower is faster, so it binds.
+    p = np.array([[0.20, 0.3], [0.26, 0.3], [0.20, 0.7], [0.26, 0.7]])
+    targets = np.array([[0.90, 0.3], [0.96, 0.3], [0.90, 0.7], [0.2725, 0.7]])
+    split = layer(p)
+    ref = split.filter(p, np.zeros_like(p), targets, np.ones(4))
+    alone = layer(p[:2]).filter(p[:2], np.zeros((2, 2)), targets[:2], np.ones(2))
+    np.testing.assert_array_equal(ref.velocities[:2], alone.velocities)
+    np.testing.assert_allclose(ref.velocities[:2], [[0.1, 0.0], [0.1, 0.0]], atol=1e-12)
+    assert ref.velocities[2, 0] < 0.1  # held back by its share
+    assert_rows_hold(split, p, ref.velocities)
 
 
 def test_a_squeezed_robot_is_solved_jointly_with_its_neighbours() -> None:

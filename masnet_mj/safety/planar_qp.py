@@ -32,6 +32,8 @@ TOLERANCE = 1e-14
 #: A row whose normal is this close to perpendicular to the line searched (|a . d| for unit
 #: vectors) is taken as parallel to it: met along the whole line or nowhere on it.
 PARALLEL = 1e-12
+#: A quarter turn: (a_x, a_y) -> (-a_y, a_x), applied to the reversed vector (a_y, a_x).
+_TURN = np.array([-1.0, 1.0])
 
 
 class PlanarSolution(NamedTuple):
@@ -80,35 +82,35 @@ def solve_planar(
     for slot in range(normals.shape[1]):
         normal, bound = normals[:, slot], bounds[:, slot]
         broken = np.flatnonzero(np.einsum("ij,ij->i", normal, x) > bound + TOLERANCE)
-        if not len(broken):
-            continue
-        a, b, s, h = normal[broken], bound[broken], target[broken], metric[broken]
-        # p0: the metric projection of s onto the line a . x = b.
-        scaled = a / h
-        excess = (np.einsum("ij,ij->i", a, s) - b) / np.einsum("ij,ij->i", a, scaled)
-        p0 = s - excess[:, None] * scaled
-        d = np.stack([-a[:, 1], a[:, 0]], axis=1)
-        # The box (x_k <= hi_k, -x_k <= -lo_k) and the earlier rows, as bounds on t.
-        earlier_a = normals[broken, :slot]
-        coef = np.concatenate([d, -d, np.einsum("irk,ik->ir", earlier_a, d)], axis=1)
-        room = np.concatenate(
-            [
-                hi[broken] - p0,
-                p0 - lo[broken],
-                bounds[broken, :slot] - np.einsum("irk,ik->ir", earlier_a, p0),
-            ],
-            axis=1,
-        )
-        room += TOLERANCE
-        x[broken], feasible[broken] = _nearest_on_line(p0, d, coef, room)
+        if len(broken):
+            x[broken], feasible[broken] = _line_search(
+                target[broken], metric[broken], lo[broken], hi[broken],
+                normals[broken, : slot + 1], bounds[broken, : slot + 1],
+            )  # fmt: skip
     return PlanarSolution(x=x, feasible=feasible & _meets(x, lo, hi, normals, bounds))
 
 
-def _nearest_on_line(
-    p0: np.ndarray, d: np.ndarray, coef: np.ndarray, room: np.ndarray
+def _line_search(
+    s: np.ndarray, h: np.ndarray, lo: np.ndarray, hi: np.ndarray, a: np.ndarray, b: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The point p0 + t d with t nearest 0 such that coef t <= room, row by row (shapes (v, 2),
-    (v, 2), (v, c), (v, c)), and whether any t meets them all. Shapes (v, 2), (v,) bool."""
+    """The optimum on the line of each problem's last row (shapes (v, 2), (v, 2), (v, 2),
+    (v, 2), (v, j + 1, 2), (v, j + 1): target, metric, box, the rows so far), subject to the
+    box and the earlier rows, and whether it exists. Shapes (v, 2), (v,) bool."""
+    line, offset = a[:, -1], b[:, -1]
+    # p0: the metric projection of s onto the line a . x = b; d: the line's direction.
+    scaled = line / h
+    excess = (np.einsum("ij,ij->i", line, s) - offset) / np.einsum("ij,ij->i", line, scaled)
+    p0 = s - excess[:, None] * scaled
+    d = line[:, ::-1] * _TURN
+    # The box (x_k <= hi_k, -x_k <= -lo_k) and the earlier rows, as coef t <= room.
+    v, j = len(s), a.shape[1] - 1
+    coef, room = np.empty((v, 4 + j)), np.empty((v, 4 + j))
+    coef[:, :2], coef[:, 2:4] = d, -d
+    room[:, :2], room[:, 2:4] = hi - p0, p0 - lo
+    np.einsum("irk,ik->ir", a[:, :j], d, out=coef[:, 4:])
+    np.einsum("irk,ik->ir", a[:, :j], p0, out=room[:, 4:])
+    np.subtract(b[:, :j], room[:, 4:], out=room[:, 4:])
+    room += TOLERANCE
     ahead, behind = coef > PARALLEL, coef < -PARALLEL
     # Unused row slots have coef 0 and room +inf: parallel and met. (Where the mask is off,
     # the quotient is not used; errstate hides its 0/0.)
@@ -116,10 +118,8 @@ def _nearest_on_line(
         quotient = room / coef
     t_high = np.min(np.where(ahead, quotient, np.inf), axis=1)
     t_low = np.max(np.where(behind, quotient, -np.inf), axis=1)
-    parallel_met = np.all(ahead | behind | (room >= 0.0), axis=1)
-    feasible = parallel_met & (t_low <= t_high)
-    t = np.minimum(np.maximum(0.0, t_low), t_high)
-    t = np.where(feasible, t, 0.0)
+    feasible = (t_low <= t_high) & np.all(ahead | behind | (room >= 0.0), axis=1)
+    t = np.where(feasible, np.minimum(np.maximum(0.0, t_low), t_high), 0.0)
     return p0 + t[:, None] * d, feasible
 
 

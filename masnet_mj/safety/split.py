@@ -106,11 +106,11 @@ class SplitSolver:
         # A robot whose closed form cannot be trusted (non-finite input, empty box) is held.
         held = ~trusted & steered
         active = trusted & steered
+        first, second = pairs[:, 0], pairs[:, 1]
         target = (
             separable.task_scale * alpha[:, None] * (targets - positions - separable.site_offset)
         )
         lo, hi = separable.box(positions)
-        first, second = pairs[:, 0], pairs[:, 1]
         point = _kept_points(pairs, normal, bound, steered, intent, self.last_step, active, lo, hi)
         mine = _first_shares(
             normal, bound, intent[first], intent[second], point[first], point[second]
@@ -144,9 +144,11 @@ class SplitSolver:
         both = steered[pairs].all(axis=1)
         owner, row_normal = _row_owners(pairs, normal, steered)
         robots = np.flatnonzero(active & (np.bincount(owner, minlength=n) > 0))
+        feasible = np.ones(n, dtype=bool)
+        if not len(robots):
+            return feasible
         layout = _Layout(owner, robots)
         normals = layout.pad(row_normal, 0.0)
-        feasible = np.ones(n, dtype=bool)
         # Round 1 solves every robot with a row; a later round those whose step a row held
         # back (the others are at their box-clipped target, optimal whatever their rows).
         solving = np.ones(len(robots), dtype=bool)
@@ -217,23 +219,31 @@ def _kept_points(
     lo: np.ndarray,
     hi: np.ndarray,
 ) -> np.ndarray:
-    """A step per robot that its first shares will allow, shape (n, 2) [m]: its last step
-    where that is inside its box and every pair's row holds with both robots at their points,
-    else zero (standing still). Starting from the last steps, a robot of a row that the points
-    break stands still instead, until none is broken (robots only ever drop to zero, so this
-    ends); a coasting robot's point is its given step (``intent``). Shapes: ``pairs`` (r, 2)
-    int, ``normal`` (r, 2), ``bound`` (r,), ``steered`` and ``active`` (n,) bool, ``intent``,
-    ``last``, ``lo``, ``hi`` (n, 2)."""
+    """A step per robot that its first shares will allow, shape (n, 2) [m]: the first of its
+    intent (its step alone), its last step (if inside today's box) and zero (standing still)
+    at which every row holds with both of its robots at their points. Every robot starts at its
+    intent; each robot of a row the points break moves on to its next point, until no row is
+    broken (a row of two robots at rest holds unless it asks them to part, and then is left
+    to the fallback). So where no row binds at the steps alone, each robot's share allows its
+    step alone, which is then its optimum, the joint QP's answer too. A coasting robot's point
+    is its given step (``intent``). Shapes: ``pairs`` (r, 2) int, ``normal`` (r, 2),
+    ``bound`` (r,), ``steered`` and ``active`` (n,) bool, ``intent``, ``last``, ``lo``,
+    ``hi`` (n, 2)."""
     a, b = pairs[:, 0], pairs[:, 1]
-    keeps = active & np.all((last >= lo) & (last <= hi), axis=1) & np.any(last != 0.0, axis=1)
+    has_last = np.all((last >= lo) & (last <= hi), axis=1) & np.any(last != 0.0, axis=1)
+    candidates = np.stack([intent, np.where(has_last[:, None], last, 0.0), np.zeros_like(last)])
+    # 0: intent, 1: last step, 2: at rest; a coasting robot stays at 0, its given step.
+    level = np.where(active, 0, np.where(steered, 2, 0))
+    robots = np.arange(len(level))
     while True:
-        point = np.where(keeps[:, None], last, 0.0)
-        point = np.where(steered[:, None], point, intent)
+        point = candidates[level, robots]
         closing = np.einsum("ij,ij->i", normal, point[a] - point[b])
-        broken = (closing > bound) & (keeps[a] | keeps[b])
-        if not broken.any():
+        broken = closing > bound
+        ends = np.concatenate([a[broken], b[broken]])
+        ends = ends[active[ends] & (level[ends] < 2)]
+        if not len(ends):
             return point
-        keeps[a[broken]] = keeps[b[broken]] = False
+        level[ends] += 1
 
 
 def _first_shares(
@@ -247,9 +257,9 @@ def _first_shares(
     """A tick's first share c of each row n . (dq_a - dq_b) <= b, robot a's: half of the room,
     shifted by the pair's intents (a intends to close n . s_a, b intends -n . s_b),
     (b + n . (s_a + s_b)) / 2, clipped to [n . x_a, b + n . x_b] so that both robots' points x
-    (:func:`_kept_points`: the last step, or standing still) meet their shares; b / 2 where
-    that is empty (a pair within min_distance, both at rest: both must part). Shapes (r, 2),
-    (r,), then four (r, 2) -> (r,) [m of dq]."""
+    (:func:`_kept_points`: the intent, the last step, or standing still) meet their shares;
+    b / 2 where that is empty (a pair within min_distance, both at rest: both must part).
+    Shapes (r, 2), (r,), then four (r, 2) -> (r,) [m of dq]."""
     toward = np.einsum("ij,ij->i", normal, intent_a + intent_b)
     lowest = np.einsum("ij,ij->i", normal, point_a)
     highest = bound + np.einsum("ij,ij->i", normal, point_b)
@@ -323,14 +333,14 @@ def _row_bounds(
 
 class _Layout:
     """Where each row of some robots goes in :func:`solve_planar`'s padded arrays, worked out
-    once a tick: the rows of ``robots`` (sorted, shape (m,) int) by owner (shape (s,) int),
+    once a tick: the rows of ``robots`` (sorted, at least one, shape (m,) int) by owner (shape
+    (s,) int),
     K = the most rows a robot keeps; rows of other robots are left out."""
 
     def __init__(self, owner: np.ndarray, robots: np.ndarray) -> None:
         order = np.argsort(owner, kind="stable")
         index = np.searchsorted(robots, owner[order])
-        last = max(len(robots) - 1, 0)
-        kept = (index < len(robots)) & (robots[np.minimum(index, last)] == owner[order])
+        kept = (index < len(robots)) & (robots[np.minimum(index, len(robots) - 1)] == owner[order])
         self.take, self.index = order[kept], index[kept]
         count = np.bincount(self.index, minlength=len(robots))
         start = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(int)
