@@ -55,22 +55,32 @@ def test_two_coasting_robots_have_no_row_and_driving_all_steers_again() -> None:
 
 
 @pytest.mark.parametrize(
-    ("scenario", "faults"),
+    ("scenario", "faults", "coupling"),
     [
-        ("paper-static-consensus", '[{kind="robot_fails", time=2.0, robot=0}]'),
-        ("paper-static-cvt", '[{kind="robot_joins", time=4.0, robot=3}]'),
+        ("paper-static-consensus", '[{kind="robot_fails", time=2.0, robot=0}]', "joint"),
+        ("paper-static-cvt", '[{kind="robot_joins", time=4.0, robot=3}]', "joint"),
         (
             "swarm-100",
             '[{kind="robot_fails", time=0.5, robot=5}, {kind="robot_fails", time=0.5, robot=50}]',
+            "joint",
+        ),
+        ("paper-static-consensus", '[{kind="robot_fails", time=2.0, robot=0}]', "split"),
+        (
+            "swarm-100",
+            '[{kind="robot_fails", time=0.5, robot=5}, {kind="robot_joins", time=1.0, robot=50}]',
+            "split",
         ),
     ],
 )
-def test_no_robot_runs_into_one_whose_motors_are_off(scenario: str, faults: str) -> None:
+def test_no_robot_runs_into_one_whose_motors_are_off(
+    scenario: str, faults: str, coupling: str
+) -> None:
     # Before the coasting robots were given their own motion, the layer planned them to make
     # way: 602 contacts in the first case over these 6 s, 426 in the swarm's 4 s.
     duration = 4.0 if scenario.startswith("swarm") else 6.0
     path = SCENARIOS / f"{scenario}.toml"
-    result = Simulation(load_scenario(path, [f"faults={faults}"], duration=duration)).run()
+    overrides = [f"faults={faults}", f'safety.coupling="{coupling}"']
+    result = Simulation(load_scenario(path, overrides, duration=duration)).run()
     summary = result.summary()
     assert summary["robot_contacts"] == 0
     assert summary["min_pair_distance"] > 0.04  # the hulls (radius 0.02 m) never touch
