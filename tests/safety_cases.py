@@ -45,6 +45,14 @@ def mink_filter(scenario: Scenario, world: World | None = None) -> safety.MinkSa
     return reference_filter
 
 
+def tuned_layer(world: World, **options: Any) -> safety.MinkSafety:
+    """A mink layer over ``world`` with the shipped tuning (50 Hz, 0.1 m/s, 5 mm, kp 8, kd 5)
+    and these further keyword arguments of :meth:`MinkSafety.for_world`."""
+    return safety.MinkSafety.for_world(
+        world, control_period=0.02, max_speed=0.1, min_distance=0.005, kp=8.0, kd=5.0, **options
+    )
+
+
 def run_summary(name: str, *overrides: str, duration: float | None = None) -> dict[str, Any]:
     scenario = load_scenario(SCENARIOS / name, overrides, seed=SEED, duration=duration)
     return Simulation(scenario).run().summary()

@@ -9,7 +9,7 @@ from typing import Any
 import mujoco
 import numpy as np
 import pytest
-from safety_cases import SCENARIOS, SEED, mink_scenario, mink_world
+from safety_cases import SCENARIOS, SEED, mink_scenario, mink_world, tuned_layer
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from test_safety_closed_form import random_layout
@@ -89,19 +89,7 @@ def layers(
     if hull_radius is not None:
         world.model.geom_size[world.hull_geom_ids, 0] = hull_radius
         world.model.geom_rbound[world.hull_geom_ids] = hull_radius
-    built = [
-        MinkSafety.for_world(
-            world,
-            control_period=0.02,
-            max_speed=0.1,
-            min_distance=0.005,
-            kp=8.0,
-            kd=5.0,
-            fast_path=False,
-            grouped=grouped,
-        )
-        for grouped in (True, False)
-    ]
+    built = [tuned_layer(world, fast_path=False, grouped=grouped) for grouped in (True, False)]
     assert built[0].grouped and not built[1].grouped
     return built[0], built[1]
 

@@ -10,7 +10,7 @@ import daqp
 import mujoco
 import numpy as np
 import pytest
-from safety_cases import SCENARIOS, SEED, mink_scenario, mink_world
+from safety_cases import SCENARIOS, SEED, mink_scenario, mink_world, tuned_layer
 from test_safety_closed_form import random_layout
 
 from masnet_mj import safety
@@ -31,15 +31,8 @@ HULL = 2 * ROBOT_RADIUS
 
 
 def layer(positions: np.ndarray, coupling: str = "split") -> MinkSafety:
-    return MinkSafety.for_world(
-        mink_world(mink_scenario(positions.tolist())),
-        control_period=0.02,
-        max_speed=0.1,
-        min_distance=0.005,
-        kp=8.0,
-        kd=5.0,
-        coupling=coupling,
-    )
+    world = mink_world(mink_scenario(positions.tolist()))
+    return tuned_layer(world, coupling=coupling)
 
 
 def pair_rows(split: MinkSafety, p: np.ndarray) -> list[tuple[int, int, np.ndarray, float]]:
@@ -158,6 +151,7 @@ def test_split_is_more_cautious_than_the_joint_optimum_never_less_safe() -> None
     split = layer(p)
     ref = split.filter(p, np.zeros_like(p), targets, np.ones(2))
     joint = layer(p, "joint").filter(p, np.zeros_like(p), targets, np.ones(2))
+    assert (split.fast_solves, split.qp_solves) == (0, 1)  # the tick took the split's QPs
     ((_, _, normal, bound),) = pair_rows(split, p)
     closing = float(normal @ (ref.velocities[0] - ref.velocities[1])) * split.dt
     assert closing == pytest.approx(bound, abs=1e-12)
@@ -312,10 +306,7 @@ def test_split_needs_the_closed_forms_scene() -> None:
     world = mink_world(mink_scenario([[0.3, 0.3], [0.6, 0.6]]))
     world.model.geom_type[world.hull_geom_ids] = mujoco.mjtGeom.mjGEOM_BOX  # not spheres
     with pytest.raises(MasnetError, match=r"^safety.coupling = 'split' needs robots"):
-        MinkSafety.for_world(
-            world, control_period=0.02, max_speed=0.1, min_distance=0.005, kp=8.0, kd=5.0,
-            coupling="split",
-        )  # fmt: skip
+        tuned_layer(world, coupling="split")
 
 
 @pytest.mark.parametrize("n", [12, 80])

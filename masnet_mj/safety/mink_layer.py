@@ -154,7 +154,7 @@ class MinkSafety(ReferenceFilter):
         self._grouped = False
         self.grouped = grouped or coupling == "split"
         #: Ticks solved by the closed form alone, and ticks that needed mink's QP (whole scene,
-        #: or at least one group), since construction.
+        #: at least one group, or the split's QPs), since construction.
         self.fast_solves = self.qp_solves = 0
 
     @property
@@ -374,11 +374,11 @@ class MinkSafety(ReferenceFilter):
         bool; see :mod:`~masnet_mj.safety.grouped`. ``coast``: the coasting robots' steps,
         shape (n, 2) [m], or None."""
         assert self._groups is not None and self._split is not None
-        solves = self._groups.group_solves
+        solves = (self._groups.group_solves, self._split.rounds)
         coasting = None if coast is None else self._coasting
         solver = self._split if self.coupling == "split" else self._groups
         v, held = solver.solve(positions, targets, alpha, self._removed, coasting, coast)
-        if solves == self._groups.group_solves:
+        if solves == (self._groups.group_solves, self._split.rounds):
             self.fast_solves += 1
         else:
             self.qp_solves += 1
