@@ -294,12 +294,17 @@ class SeparableStep:
             is empty (a robot pushed beyond its joint range makes the QP infeasible, and mink
             reports that itself).
         """
-        step = self.task_scale * alpha[:, None] * (targets - positions - self.site_offset)
+        step = self.goal(positions, targets, alpha)
         lo, hi = self.box(positions)
         trusted = np.isfinite(step).all(axis=1) & (lo <= hi).all(axis=1)
         step = np.clip(step, lo, hi)
         step[~trusted] = 0.0
         return step, trusted
+
+    def goal(self, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+        """Each robot's task step before its box, w alpha e / (w + damping): the minimiser of its
+        own cost. Shapes (n, 2) [m], (n, 2) [m], (n,) -> (n, 2) [m]."""
+        return self.task_scale * alpha[:, None] * (targets - positions - self.site_offset)
 
     def box(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """VelocityLimit's and ConfigurationLimit's bounds on each dof's step, lo and hi,

@@ -38,7 +38,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from masnet_mj.safety.closed_form import DAMPING
 from masnet_mj.safety.grouped import GroupedSolver
 from masnet_mj.safety.groups import members_by_group, merge_groups
 from masnet_mj.safety.planar_qp import solve_planar
@@ -72,7 +71,7 @@ class SplitSolver:
     def __init__(self, grouped: GroupedSolver) -> None:
         self.grouped = grouped
         self.separable = grouped.separable
-        self.metric = self.separable.weight + DAMPING
+        self.metric = grouped.qp.hessian_diagonal  # the task weight plus mink's damping
         #: Since construction: rounds of planar solves, robots that no shares left a step
         #: (solved jointly), and the joint QPs that took.
         self.rounds = self.squeezed = self.joint_solves = 0
@@ -107,9 +106,7 @@ class SplitSolver:
         held = ~trusted & steered
         active = trusted & steered
         first, second = pairs[:, 0], pairs[:, 1]
-        target = (
-            separable.task_scale * alpha[:, None] * (targets - positions - separable.site_offset)
-        )
+        target = separable.goal(positions, targets, alpha)
         lo, hi = separable.box(positions)
         point = _kept_points(pairs, normal, bound, steered, intent, self.last_step, active, lo, hi)
         mine = _first_shares(
