@@ -38,3 +38,7 @@ class PolicyError(MasnetError):
 
 class FolderError(MasnetError):
     """A folder given to a command that reads results is neither a run nor a sweep."""
+
+
+class DependencyError(MasnetError):
+    """A library a command needs is missing, or at a version masnet-mj does not support."""

@@ -1,7 +1,8 @@
-"""Shared fixtures: the paper scenarios run once per test session."""
+"""Shared fixtures: the paper scenarios run once per test session; the third-party marker."""
 
 from __future__ import annotations
 
+import fnmatch
 from pathlib import Path
 
 import pytest
@@ -36,3 +37,31 @@ def _restore_policy_registry():
     yield
     registry._POLICIES.clear()
     registry._POLICIES.update(saved)
+
+
+#: The test modules that exercise third-party APIs (Rerun, the viewer, videos, Ray, mink and
+#: the QP solvers, MuJoCo's world and physics, matplotlib): marked ``third_party``, so that CI
+#: runs them again against the lowest and the newest releases the ranges allow
+#: (``pytest -m third_party``).
+THIRD_PARTY_MODULES = (
+    "test_recording_*",
+    "test_video",
+    "test_experiments_backends",
+    "test_safety*",
+    "test_group_qp",
+    "test_sparse_qp",
+    "test_world",
+    "test_models",
+    "test_model_files",
+    "test_simulation",
+    "test_reference",
+    "test_plots",
+    "test_versions",
+)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        module = Path(str(item.fspath)).stem
+        if any(fnmatch.fnmatch(module, pattern) for pattern in THIRD_PARTY_MODULES):
+            item.add_marker(pytest.mark.third_party)

@@ -81,3 +81,45 @@ def test_all_layers_view_hides_nothing(tmp_path: Path) -> None:
     rows = saved_blueprint(tmp_path)
     every_layer, _ = views(rows)["arena, all layers"]
     assert hidden_in(rows, every_layer) == set()
+
+
+def time_panel(tmp_path: Path) -> dict[str, list]:
+    """The time panel's components as the viewer reads them: component -> values."""
+    path = tmp_path / "layout.rbl"
+    recording.blueprint().save(recording.APPLICATION_ID, str(path))
+    reader = RrdReader(path)
+    components: dict[str, list] = {}
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        if chunk.entity_path == "/time_panel":
+            batch = chunk.to_record_batch()
+            for name in batch.schema.names:
+                if name.startswith("TimePanelBlueprint:"):
+                    components[name.split(":")[1]] = batch.column(name).to_pylist()
+    return components
+
+
+def test_time_panel_is_collapsed_on_sim_time(tmp_path: Path) -> None:
+    components = time_panel(tmp_path)
+    assert components["timeline"] == [["sim_time"]]
+    assert components["state"][-1] in (["Collapsed"], [2], ["collapsed"])
+
+
+def test_follow_sets_the_play_state_only_where_the_time_panel_takes_one(monkeypatch) -> None:
+    import importlib
+
+    # The package exports the function blueprint under the module's name.
+    module = importlib.import_module("masnet_mj.recording.blueprint")
+
+    class TimePanelWithPlayState:
+        def __init__(self, *, state=None, timeline=None, play_state=None) -> None:
+            self.options = {"state": state, "timeline": timeline, "play_state": play_state}
+
+    class TimePanelWithout:
+        def __init__(self, *, state=None, timeline=None) -> None:
+            self.options = {"state": state, "timeline": timeline}
+
+    monkeypatch.setattr(module.rrb, "TimePanel", TimePanelWithPlayState)
+    assert module._time_panel(True).options["play_state"] == "following"
+    assert module._time_panel(False).options["play_state"] is None
+    monkeypatch.setattr(module.rrb, "TimePanel", TimePanelWithout)
+    assert module._time_panel(True).options == {"state": "collapsed", "timeline": "sim_time"}

@@ -13,8 +13,9 @@ import os
 import signal
 import sys
 from collections.abc import Sequence
+from typing import Any
 
-from masnet_mj import stopping
+from masnet_mj import stopping, versions
 from masnet_mj.cli import compare, plot, reproduce, run, scenarios, sweep, video, view
 from masnet_mj.cli.common import EXIT_BAD_INPUT
 from masnet_mj.exceptions import MasnetError
@@ -38,10 +39,26 @@ def parser() -> argparse.ArgumentParser:
         prog="masnet-mj",
         description="Multi-actuator-sensor network (CVT + workload consensus) in MuJoCo.",
     )
+    top.add_argument(
+        "--version",
+        action=_PrintVersions,
+        help="print masnet-mj's version and those of the libraries in use, then exit",
+    )
     sub = top.add_subparsers(dest="command", required=True)
     for command in COMMANDS.values():
         command.add_parser(sub)
     return top
+
+
+class _PrintVersions(argparse.Action):
+    """``--version``: argparse's own version action would reflow the lines into one paragraph."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: Any) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser: argparse.ArgumentParser, *_: Any) -> None:
+        print(versions.version_text())
+        parser.exit()
 
 
 def main(argv: Sequence[str] | None = None) -> int:

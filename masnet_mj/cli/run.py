@@ -106,6 +106,7 @@ def _check_recording_options(args: argparse.Namespace) -> bool:
     if args.render and (args.rrd is not None or args.spawn):
         # First: masnet_mj.output imports the simulation, and so MuJoCo.
         video_cli.prepare_headless_gl()
+    from masnet_mj import versions
     from masnet_mj.exceptions import OutputError
     from masnet_mj.output import probe_file
 
@@ -117,6 +118,9 @@ def _check_recording_options(args: argparse.Namespace) -> bool:
         return False
     if args.rrd_hz is not None and not (args.rrd_hz > 0 and args.rrd_hz < float("inf")):
         raise OutputError(f"--rrd-hz: must be a positive number of Hz, got {args.rrd_hz}")
+    # Before anything is written, and before the rerun module is imported: a release outside
+    # the tested range may not even import.
+    versions.check_supported("rerun-sdk", "--rrd" if args.rrd is not None else "--spawn")
     if args.rrd is not None:
         probe_file(args.rrd, "--rrd")
     if args.spawn and sys.platform.startswith("linux"):

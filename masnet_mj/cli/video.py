@@ -14,6 +14,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from masnet_mj import versions
 from masnet_mj.exceptions import OutputError
 
 
@@ -148,6 +149,7 @@ def main(args: argparse.Namespace) -> int:
     """Write the video; returns the exit status."""
     if not args.rrd.is_file():
         raise OutputError(f"{args.rrd}: no such recording")
+    versions.check_supported("rerun-sdk", "masnet-mj video")
     check_video_file(args.out)
     frames = write_video_of_recording(args.rrd, args.out, args.fps)
     print(f"wrote {args.out} ({frames} frames)")

@@ -47,10 +47,12 @@ def add_parser(sub: Any) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Open the viewer; returns its exit status."""
+    from masnet_mj import versions
     from masnet_mj.exceptions import OutputError
 
     if not args.rrd.is_file():
         raise OutputError(f"{args.rrd}: no such recording")
+    versions.check_supported("rerun-sdk", "masnet-mj view")
     if args.web:
         return serve_web(args.rrd, args.port)
     if args.port:

@@ -1,4 +1,4 @@
-"""What produced a run: the package version, the code's git commit, the overrides given."""
+"""What produced a run: the package, its git commit, its libraries' versions, the overrides."""
 
 from __future__ import annotations
 
@@ -9,6 +9,8 @@ from collections.abc import Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
+
+from masnet_mj import versions
 
 
 @functools.cache
@@ -38,11 +40,14 @@ def _code() -> dict[str, Any]:
             dirty = bool(status.strip())
         except (OSError, subprocess.SubprocessError):
             commit, dirty = None, None
+    libraries = versions.in_use()
     return {
         "version": version,
         "git_commit": commit,
         "git_dirty": dirty,
         "python": platform.python_version(),
+        # The libraries' versions, so that a run can be matched with the tested set.
+        "libraries": {name: libraries[name] for name in versions.REPORTED},
     }
 
 

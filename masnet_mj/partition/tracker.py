@@ -338,7 +338,8 @@ class PartitionTracker:
         dx, dy = sx - rx.take(b), sy - ry.take(b)
         db2 = dx * dx + dy * dy
         a_first = (da2 < db2) | ((da2 == db2) & (a < b))  # the brute-force rule within the pair
-        near, other = np.where(a_first, a, b), np.where(a_first, b, a)
+        # asarray: a no-op, for mypy 2.5, which reads these np.where as the 1-argument overload.
+        near, other = np.asarray(np.where(a_first, a, b)), np.asarray(np.where(a_first, b, a))
         nearest = np.sqrt(np.minimum(da2, db2))
         their_regions = regions.of_sensor.take(undecided)
         budget_one = self._budget_one.take(their_regions)

@@ -15,6 +15,9 @@ reads y up, while the hover readout of the arena view shows the view's own coord
 
 from __future__ import annotations
 
+import inspect
+from typing import Any
+
 import rerun.blueprint as rrb
 
 from masnet_mj.scenario import ARENA_SIZE
@@ -70,7 +73,8 @@ def blueprint(
     Args:
         camera: Add the MuJoCo top-down frames, as the tab shown first below the plots.
         follow: Start with the time cursor on the newest data (e.g. the end of a saved run)
-            instead of the viewer's default.
+            instead of the viewer's default, where the installed rerun-sdk's blueprint can
+            hold a play state (0.41-0.44; from 0.45 the viewer follows a live stream itself).
         arena_size: Side of the arena [m] (``RunInfo.arena_size``), framed by the arena views.
     """
     glance, every_layer = _arena_views(arena_size)
@@ -99,14 +103,22 @@ def blueprint(
     )
     return rrb.Blueprint(
         rrb.Horizontal(glance, plots, column_shares=[3, 2]),
-        # Collapsed to its play bar: the streams list would take a third of the window.
-        rrb.TimePanel(
-            timeline="sim_time",
-            state="collapsed",
-            play_state="following" if follow else None,
-        ),
+        _time_panel(follow),
         collapse_panels=True,
     )
+
+
+def _time_panel(follow: bool) -> rrb.TimePanel:
+    """The time panel on ``sim_time``, collapsed to its play bar (the streams list would take a
+    third of the window), following the newest data if asked and if this rerun-sdk can say so.
+    """
+    options: dict[str, Any] = {"timeline": "sim_time", "state": "collapsed"}
+    # rerun-sdk 0.41-0.44 store the play state in the blueprint; 0.45 removed the keyword (the
+    # viewer keeps it itself, and follows a live stream, --spawn or a pipe, by default). Asked
+    # of the signature rather than of a version number, so a release that brings it back works.
+    if follow and "play_state" in inspect.signature(rrb.TimePanel).parameters:
+        options["play_state"] = "following"
+    return rrb.TimePanel(**options)
 
 
 __all__ = ["HIDDEN_LAYERS", "blueprint"]
