@@ -95,7 +95,8 @@ def one_tick(sim: Simulation, episode: Any, s: Scenario) -> dict[str, float]:
         part = tracker.update(positions, readings)
     watch.split("partition")
     decision = sim.policy.decide(
-        Observation(positions, velocities, part, sources, readings), episode.policy_rng
+        Observation(positions, velocities, part, sources, readings, ridges=episode.ridges),
+        episode.policy_rng,
     )
     watch.split("policy")
     targets = decision.targets

@@ -6,6 +6,10 @@ workload with the consensus of Algorithm 2, guided by a field of static sensors.
 
 from typing import TYPE_CHECKING
 
+# The policies register their names (and traits) with the scenario layer, which imports no
+# policy: import them here, so that every scenario, from a file or from Python, knows the
+# built-in ones.
+import masnet_mj.policies  # noqa: F401
 from masnet_mj.exceptions import MasnetError, OutputError, ScenarioError
 from masnet_mj.result import RunResult
 from masnet_mj.scenario import Scenario, load_scenario

@@ -16,13 +16,20 @@ class RunEnd:
         self.reason: str | None = None
         self.messages: list[str] = []
 
-    def check(self, state: TickState, stop: StopRequest, info: RunInfo) -> bool:
-        """Whether the run stops after ``state`` (observed; its decision not acted on)."""
+    def check(self, state: TickState, stop: StopRequest | None, info: RunInfo) -> bool:
+        """Whether the run stops after ``state`` (observed; its decision not acted on).
+
+        Args:
+            state: The tick just observed.
+            stop: The stop signals' request (:meth:`Simulation.run`), or None where nobody
+                listens for them (a run driven by ``step()``).
+            info: The run's static description.
+        """
         reason = divergence(state, info.arena_size, info.hull_radius)
         if reason is not None:
             self.status, self.reason = "diverged", reason
             return True
-        if stop.requested:
+        if stop is not None and stop.requested:
             # Stop between ticks: the last row, the observers' last frame and the final
             # positions all describe the same state.
             self.status, self.signum = "interrupted", stop.signum

@@ -42,3 +42,8 @@ class FolderError(MasnetError):
 
 class DependencyError(MasnetError):
     """A library a command needs is missing, or at a version masnet-mj does not support."""
+
+
+class SimulationError(MasnetError):
+    """A simulation's step API used out of order (``step()`` before ``reset()`` or after the
+    run is done)."""

@@ -7,20 +7,28 @@ The loop imports the parts; the parts never import the loop. It never branches o
 name: the policy is a :class:`~masnet_mj.policies.Policy` chosen by the registry. Observers (the
 recorder) receive :class:`~masnet_mj.tick.RunInfo` once (``Simulation.info``) and a
 :class:`~masnet_mj.tick.TickState` per tick, and never change the run.
+
+A run is an episode driven one tick at a time: :meth:`Simulation.reset` measures tick 0,
+each :meth:`~Simulation.step` acts on the last tick's decision and measures the next, until
+:attr:`~Simulation.done`; :meth:`~Simulation.result` gives the :class:`RunResult`.
+:meth:`~Simulation.run` is exactly that loop, with stop signals and a progress bar.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import signal
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
-from masnet_mj import control, metrics, streams
+from masnet_mj import control, metrics, mujoco_messages, streams
 from masnet_mj.ending import RunEnd
+from masnet_mj.exceptions import SimulationError
 from masnet_mj.faults import (
     FaultSchedule,
     RecoveryMeter,
@@ -38,14 +46,15 @@ from masnet_mj.series import SeriesAccumulator
 from masnet_mj.sources import SourceMotion, make_source_motion
 from masnet_mj.stopping import StopRequest
 from masnet_mj.tick import Meter, RunInfo, TickState
-from masnet_mj.world import MESSAGES as _MESSAGES
+from masnet_mj.voronoi_ridges import RidgeMemo
 from masnet_mj.world import World
 
 Observer = Callable[[TickState], None]
 
 
-class _Episode(NamedTuple):
-    """The state of one call of :meth:`Simulation.run` that is not in MuJoCo's data."""
+@dataclass
+class _Episode:
+    """The state of one run (one :meth:`Simulation.reset` and its steps) not in MuJoCo's data."""
 
     sources: SourceMotion
     noise_rng: np.random.Generator
@@ -56,18 +65,42 @@ class _Episode(NamedTuple):
     #: The faults and the fleet state (None: no faults); "tracker": the working robots' one.
     faults: FaultSchedule | None
     trackers: dict[str, PartitionTracker]
+    #: The robots' Voronoi ridges, computed once a tick for all that read them.
+    ridges: RidgeMemo
+    series: SeriesAccumulator
+    meters: list[Meter]
+    observers: tuple[Observer, ...]
+    #: The stop signals' request while :meth:`Simulation.run` listens for them, else None.
+    stop: StopRequest | None
+    end: RunEnd = field(default_factory=RunEnd)
+    #: MuJoCo's messages of this run (:mod:`masnet_mj.mujoco_messages`).
+    messages: list[str] = field(default_factory=list)
+    #: The last tick measured, and whether the run stops there.
+    state: TickState | None = None
+    done: bool = False
+    #: Wall time spent in reset() and step() [s].
+    wall: float = 0.0
+    result: RunResult | None = None
 
 
 class Simulation:
     """A scenario made ready to run: world built, sensors placed, policy made.
 
-    Every :meth:`run` starts from the same start state, so two calls give the same result.
+    Every run (:meth:`run`, or :meth:`reset` then :meth:`step` until :attr:`done`) starts
+    from the same start state, so two runs give the same result.
 
     Args:
         scenario: A validated scenario.
     """
 
     def __init__(self, scenario: Scenario) -> None:
+        self._episode: _Episode | None = None
+        # Set by run() around its reset: the episode then listens for stop signals.
+        self._stop: StopRequest | None = None
+        self._build(scenario)
+
+    def _build(self, scenario: Scenario) -> None:
+        """Everything a run needs that follows from the scenario (its seed included)."""
         self.scenario = s = scenario
         self.n = s.robots.count
         self.start = start_positions(s)
@@ -99,19 +132,98 @@ class Simulation:
         """The policy's eternal links. Shape (e, 2) int."""
         return self.policy.eternal_links
 
+    def reset(
+        self,
+        seed: int | None = None,
+        *,
+        observers: Sequence[Observer] = (),
+        spill: Path | None = None,
+    ) -> TickState:
+        """Start a run: the world at its start state, fresh random streams, tick 0 measured.
+
+        Args:
+            seed: A new master seed: the scenario with it replaces this one (start positions,
+                sensors, graph and streams follow it), for this run and the ones after. None
+                keeps the scenario's.
+            observers: Called with every tick's state from this one on, in order.
+            spill: Keep the per-tick series in this file rather than in memory (a long run
+                then holds a bounded amount of memory); it stays until the caller removes it.
+
+        Returns:
+            Tick 0: the sensors read, the partition, the policy's decision and the reference,
+            not yet acted on.
+        """
+        if self._episode is not None and self._episode.result is None:
+            self._episode.series.close()  # an unfinished run's spill file, closed
+        self._episode = None
+        if seed is not None and seed != self.scenario.seed:
+            self._build(dataclasses.replace(self.scenario, seed=seed))
+        started = time.perf_counter()
+        messages: list[str] = []
+        with mujoco_messages.captured(messages), _quiet():
+            episode = self._start(tuple(observers), spill)
+            episode.messages = messages
+            self._episode = episode
+            state = self._decide(episode, 0, final=self.scenario.n_ticks == 0)
+            self._record(episode, state)
+        episode.wall += time.perf_counter() - started
+        return state
+
+    def step(self) -> TickState:
+        """Act on the last tick's decision (PD force, the physics steps of one control
+        period, the sources and the gas), then measure and decide the next tick.
+
+        Raises:
+            SimulationError: Before :meth:`reset`, or once the run is :attr:`done`.
+        """
+        episode = self._running("step()")
+        started = time.perf_counter()
+        with mujoco_messages.captured(episode.messages), _quiet():
+            state = self._advance(episode)
+        episode.wall += time.perf_counter() - started
+        return state
+
+    def _advance(self, episode: _Episode) -> TickState:
+        """:meth:`step`'s work, within the caller's message capture and numpy error state."""
+        assert episode.state is not None  # reset() measured tick 0
+        self._act(episode, episode.state)
+        tick = episode.state.tick + 1
+        state = self._decide(episode, tick, final=tick == self.scenario.n_ticks)
+        self._record(episode, state)
+        return state
+
+    @property
+    def done(self) -> bool:
+        """Whether the run has ended: the final tick, a divergence, or a stop signal (in
+        :meth:`run`). True before the first :meth:`reset`."""
+        return self._episode is None or self._episode.done
+
+    def result(self) -> RunResult:
+        """The run so far, as a result; it ends the run (a :meth:`step` after it raises).
+
+        Raises:
+            SimulationError: Before :meth:`reset`.
+        """
+        episode = self._episode
+        if episode is None:
+            raise SimulationError("result(): no run yet; call reset() first")
+        if episode.result is None:
+            episode.result = self._result(episode, episode.wall)
+        return episode.result
+
     def run(
         self,
         observers: Sequence[Observer] = (),
         progress: bool = False,
         spill: Path | None = None,
     ) -> RunResult:
-        """Run the scenario from its start state to its end, a stop signal, or divergence.
+        """Run the scenario from its start state to its end, a stop signal, or divergence:
+        :meth:`reset`, :meth:`step` until :attr:`done`, :meth:`result`.
 
         Args:
             observers: Called with every tick's state, in order.
             progress: Show a progress bar on stderr (only when it is a terminal).
-            spill: Keep the per-tick series in this file rather than in memory (a long run
-                then holds a bounded amount of memory); it stays until the caller removes it.
+            spill: Keep the per-tick series in this file rather than in memory.
 
         Returns:
             The result, with ``status`` "complete", "interrupted" (SIGINT, SIGTERM or SIGHUP:
@@ -119,56 +231,63 @@ class Simulation:
             "diverged" (a non-finite state or a robot outside the arena; ``stop_reason`` says
             why). Every status carries the rows up to where the run stopped.
         """
-        episode = self._start()
-        meters = self._meters(episode)
-        n_ticks = self.scenario.n_ticks
-        series = SeriesAccumulator(self.n, spill=spill)
-        bar = _progress(n_ticks, self.scenario.name) if progress else None
-        end = RunEnd()
-        messages_before = len(world_messages())
+        bar = _progress(self.scenario.n_ticks, self.scenario.name) if progress else None
+        self._stop = stop = StopRequest()
         started = time.perf_counter()
-        stop = StopRequest()
-        # A diverging run overflows on its way out; the divergence check reports it in one
-        # line, so numpy's warnings would only repeat it on stderr.
-        quiet = np.errstate(over="ignore", invalid="ignore", divide="ignore")
         try:
-            quiet.__enter__()
-            for tick in range(n_ticks + 1):
-                state = self._decide(episode, tick, final=tick == n_ticks)
-                series.add(state)
-                for meter in meters:
-                    meter(state)
-                for observe in observers:
-                    observe(state)
-                if state.final or end.check(state, stop, self.info):
-                    break
-                self._act(episode, state)
-                if bar is not None:
-                    bar.update(1)
+            self.reset(observers=observers, spill=spill)
+            episode = self._episode
+            assert episode is not None
+            # step() until done, its capture and error state entered once for the whole loop.
+            with mujoco_messages.captured(episode.messages), _quiet():
+                while not episode.done:
+                    self._advance(episode)
+                    if bar is not None:
+                        bar.update(1)
         except KeyboardInterrupt:  # a second Ctrl-C, or no handler outside the main thread
+            if self._episode is None:
+                raise  # while the start state was made: nothing ran
+            end = self._episode.end
             end.status, end.signum = "interrupted", end.signum or signal.SIGINT
         finally:
-            quiet.__exit__(None, None, None)
+            self._stop = None
             stop.release()
             if bar is not None:
                 bar.close()
-        wall = time.perf_counter() - started
-        if not len(series):  # interrupted before the first measurement
-            series.add(self._decide(episode, 0, final=True))
-        series.close()
-        end.messages = world_messages()[messages_before:]
-        return self._result(series, episode, wall, end, meters)
+        assert self._episode is not None
+        self._episode.result = self._result(self._episode, time.perf_counter() - started)
+        return self._episode.result
 
-    def _meters(self, episode: _Episode) -> list[Meter]:
+    def _running(self, call: str) -> _Episode:
+        episode = self._episode
+        if episode is None:
+            raise SimulationError(f"{call}: no run yet; call reset() first")
+        if episode.result is not None:
+            raise SimulationError(f"{call}: the run has ended (result() was called); call reset()")
+        if episode.done:
+            raise SimulationError(f"{call}: the run is done (see done); call reset()")
+        return episode
+
+    def _record(self, episode: _Episode, state: TickState) -> None:
+        """A tick measured: its row, the meters and observers, and whether the run stops."""
+        episode.series.add(state)
+        for meter in episode.meters:
+            meter(state)
+        for observe in episode.observers:
+            observe(state)
+        episode.state = state
+        episode.done = state.final or episode.end.check(state, episode.stop, self.info)
+
+    def _meters(self, faults: FaultSchedule | None) -> list[Meter]:
         """This run's meters: the job of cleaning when the gas evolves, recovery from faults."""
         meters: list[Meter] = []
         if self.field_model.evolves:
             meters.append(JobMeter(self.n, 1.0 / self.scenario.control.rate))
-        if episode.faults is not None:
-            meters.append(RecoveryMeter(episode.faults))
+        if faults is not None:
+            meters.append(RecoveryMeter(faults))
         return meters
 
-    def _start(self) -> _Episode:
+    def _start(self, observers: tuple[Observer, ...] = (), spill: Path | None = None) -> _Episode:
         """Reset the world to the start state and make the run's fresh random streams."""
         s = self.scenario
         source_start = np.array(s.sources.positions, dtype=float)
@@ -192,7 +311,12 @@ class Simulation:
         if self.field_model.static and not s.faults:
             static_readings = self.field_model.read(sources.positions, None)
             static_readings.flags.writeable = False  # handed to every tick's observers
+        faults = FaultSchedule.of(s, len(self.sensors))
+        # The run's one diagram of the robots per tick, for the tracker, the policy and the
+        # observers' cells alike.
+        memo = RidgeMemo()
         return _Episode(
+            ridges=memo,
             sources=sources,
             noise_rng=streams.stream(s.resolved_seed(s.sensors.noise_seed), streams.NOISE),
             policy_rng=streams.stream(s.seed, streams.POLICY),
@@ -201,10 +325,15 @@ class Simulation:
                 self.cell_area,
                 static_readings=static_readings,
                 origin=(s.arena_size / 2, s.arena_size / 2),
+                ridge_memo=memo,
             ),
             static_readings=static_readings,
-            faults=FaultSchedule.of(s, len(self.sensors)),
+            faults=faults,
             trackers={},
+            series=SeriesAccumulator(self.n, spill=spill),
+            meters=self._meters(faults),
+            observers=observers,
+            stop=self._stop,
         )
 
     def _sources_static(self) -> bool:
@@ -218,13 +347,15 @@ class Simulation:
         readings, part, h1, h2 = self._sense(episode, tick, positions, sources)
         faults = episode.faults
         links_up = faults.links_up(self.n) if faults is not None and faults.link_failure else None
-        observation = Observation(positions, velocities, part, sources, readings, links_up)
+        observation = Observation(
+            positions, velocities, part, sources, readings, links_up, ridges=episode.ridges
+        )
         decision = self.policy.decide(observation, episode.policy_rng)
         if decision.served is not None:
             part, h1, h2 = self._served(decision.served, positions, readings, episode)
         targets = decision.targets
         reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
-        min_pair_distance = self._closest(positions, faults)
+        min_pair_distance = self._closest(positions, faults, reference.closest)
         return TickState(
             tick=tick,
             # tick / rate rather than the summed physics steps: exact, and the same on replay.
@@ -248,6 +379,7 @@ class Simulation:
             policy_cells=decision.cells,
             extra=self.field_model.extra(),
             working=None if episode.faults is None else episode.faults.working.copy(),
+            ridges=episode.ridges,
         )
 
     def _sense(
@@ -269,7 +401,7 @@ class Simulation:
             for robot in faults.removed:
                 remove_from_collisions(self.world, robot)
                 self.safety.remove(robot)  # and no reference keeps clear of it
-            episode.trackers["tracker"] = self._tracker()
+            episode.trackers["tracker"] = self._tracker(episode.ridges)
         # Robots whose motors are off (failed, or not yet joined) coast: obstacles, not steered.
         self.safety.drive(faults.working)
         tracker = episode.trackers.get("tracker", tracker)
@@ -290,20 +422,21 @@ class Simulation:
         )
         return served, h1, metrics.workload_imbalance(masses)
 
-    def _tracker(self) -> PartitionTracker:
+    def _tracker(self, memo: RidgeMemo) -> PartitionTracker:
         origin = (self.scenario.arena_size / 2,) * 2
-        return PartitionTracker(self.sensors, self.cell_area, origin=origin)
+        return PartitionTracker(self.sensors, self.cell_area, origin=origin, ridge_memo=memo)
 
-    def _closest(self, positions: np.ndarray, faults: FaultSchedule | None) -> float:
+    def _closest(
+        self, positions: np.ndarray, faults: FaultSchedule | None, closest: float | None
+    ) -> float:
         """The smallest centre distance of two robots in the scene [m]: a robot removed by a
         fault collides with nothing, and no pair with it counts."""
         if faults is not None and faults.removed:
             return metrics.min_pair_distance(np.delete(positions, faults.removed, axis=0))
-        # The safety layer's closed form may have measured every pair of these very positions
-        # with min_pair_distance's arithmetic (SeparableStep.closest): the same float, reused.
-        closest = self.safety.last_closest
-        if closest is not None and closest[0] is positions and metrics.pairwise(self.n):
-            return closest[1]
+        # The safety layer's closed form may have measured every pair of these positions with
+        # min_pair_distance's arithmetic (Reference.closest): the same float, reused.
+        if closest is not None and metrics.pairwise(self.n):
+            return closest
         return metrics.min_pair_distance(positions)
 
     def _act(self, episode: _Episode, state: TickState) -> None:
@@ -334,20 +467,20 @@ class Simulation:
             episode.sources.step(1.0 / s.control.rate, world.positions())
             world.set_sources(episode.sources.positions)
 
-    def _result(
-        self,
-        series: SeriesAccumulator,
-        episode: _Episode,
-        wall: float,
-        end: RunEnd,
-        meters: Sequence[Meter] = (),
-    ) -> RunResult:
+    def _result(self, episode: _Episode, wall: float) -> RunResult:
+        """The run's result: the series closed, the meters' and the field's figures."""
+        series, end = episode.series, episode.end
+        if not len(series):  # interrupted before the first measurement
+            with mujoco_messages.captured(episode.messages), _quiet():
+                series.add(self._decide(episode, 0, final=True))
+        series.close()
+        end.messages = list(episode.messages)
         # The final measurement's decision is never acted on: its solve is not counted.
         acted = slice(0, max(0, len(series) - 1))
         solve_ms = series.column("safety_solve_ms")[acted]
         pair = series.column("min_pair_distance")
         extra = self.field_model.summary()
-        for meter in meters:
+        for meter in episode.meters:
             extra.update(meter.summary())
         return RunResult(
             scenario=self.scenario,
@@ -381,9 +514,10 @@ class Simulation:
         )
 
 
-def world_messages() -> list[str]:
-    """MuJoCo's warning texts so far in this process (kept out of ``MUJOCO_LOG.TXT``)."""
-    return list(_MESSAGES)
+def _quiet() -> np.errstate:
+    """A diverging run overflows on its way out; the divergence check reports it in one line,
+    so numpy's warnings would only repeat it on stderr."""
+    return np.errstate(over="ignore", invalid="ignore", divide="ignore")
 
 
 def _progress(total: int, name: str) -> Any:

@@ -18,6 +18,7 @@ from masnet_mj.field import density
 from masnet_mj.partition import Partition
 from masnet_mj.policies.targets import MODE_ENCROACH, Targets
 from masnet_mj.voronoi import VoronoiDiagram
+from masnet_mj.voronoi_ridges import RidgeMemo
 
 if TYPE_CHECKING:
     from masnet_mj.safety import Reference
@@ -117,6 +118,9 @@ class TickState:
             None.
         policy_cells: The cells the policy computed (:attr:`Decision.cells`); read
             :attr:`cells`.
+        ridges: The run's memo of the robots' Voronoi ridges
+            (:class:`~masnet_mj.voronoi_ridges.RidgeMemo`), which :attr:`cells` reads when the
+            policy has none of its own; None: compute.
     """
 
     tick: int
@@ -142,6 +146,7 @@ class TickState:
     extra: dict[str, float] = dataclass_field(default_factory=dict)
     #: Which robots work (a ``robot_fails`` fault stops one), or None when all do. Shape (n,).
     working: np.ndarray | None = None
+    ridges: RidgeMemo | None = None
 
     def __init__(
         self,
@@ -166,9 +171,10 @@ class TickState:
         policy_cells: Sequence[np.ndarray] | None = None,
         extra: dict[str, float] | None = None,
         working: np.ndarray | None = None,
+        ridges: RidgeMemo | None = None,
     ) -> None:
         # The dataclass's own __init__ (which dataclass keeps this one in place of) sets the
-        # 21 fields one frozen-bypassing __setattr__ at a time; one dict update, every tick, is
+        # 22 fields one frozen-bypassing __setattr__ at a time; one dict update, every tick, is
         # the same instance at a third of the cost. extra=None is the default_factory's {}.
         self.__dict__.update(
             tick=tick,
@@ -192,6 +198,7 @@ class TickState:
             policy_cells=policy_cells,
             extra={} if extra is None else extra,
             working=working,
+            ridges=ridges,
         )
 
     @cached_property
@@ -209,7 +216,7 @@ class TickState:
         if self.policy_cells is not None:
             return list(self.policy_cells)
         try:
-            return VoronoiDiagram(self.positions, self.arena_size).cells
+            return VoronoiDiagram(self.positions, self.arena_size, memo=self.ridges).cells
         except ValueError:
             return None
 

@@ -15,11 +15,12 @@ near-degenerate configurations (tests/test_voronoi.py).
 the bit. The consensus policy needs the pairs every tick and a recording the cells on some
 ticks: one diagram per tick serves both. Above ``PLAIN_DIAGRAM_ABOVE`` generators the pairs
 come from the generators' own diagram with its ridges clipped to the square (n points instead
-of 5n, and the diagram the partition tracker reads the same tick, :func:`ridges`), equal to the
-full mirror's in exact arithmetic; near-degenerate diagrams, where qhull's rounding depends on
-the point set, fall back to the full mirror; so do the cells, which above it are the square cut
-by each generator's neighbours' half-planes (:mod:`~masnet_mj.halfplanes`), equal to the
-mirror's within rounding.
+of 5n: :func:`~masnet_mj.voronoi_ridges.ridges`, the diagram the partition tracker reads the
+same tick, shared with it through the run's :class:`~masnet_mj.voronoi_ridges.RidgeMemo` when
+one is given), equal to the full mirror's in exact arithmetic; near-degenerate diagrams, where
+qhull's rounding depends on the point set, fall back to the full mirror; so do the cells, which
+above it are the square cut by each generator's neighbours' half-planes
+(:mod:`~masnet_mj.halfplanes`), equal to the mirror's within rounding.
 """
 
 from __future__ import annotations
@@ -29,11 +30,12 @@ from functools import cached_property
 from typing import TYPE_CHECKING, NamedTuple, overload
 
 import numpy as np
-from scipy.spatial import QhullError, Voronoi
+from scipy.spatial import Voronoi
 
 from masnet_mj.halfplanes import clip_square
+from masnet_mj.voronoi_ridges import DEGENERATE_RIDGE, RidgeMemo, Ridges, qhull_voronoi, ridges
 
-if TYPE_CHECKING:  # the power diagram's module imports this one
+if TYPE_CHECKING:  # an annotation only: reading cells needs no partition package loaded
     from masnet_mj.partition.power_ridges import PowerCells
 
 # Ridges shorter than this [m] are a shared corner, not a shared boundary (four co-circular
@@ -43,10 +45,6 @@ _MIN_RIDGE = 1e-9
 #: Above this many generators the neighbours come from the generators' own diagram, its
 #: ridges clipped to the square (see :func:`_clipped_neighbours`): n points instead of 5n.
 PLAIN_DIAGRAM_ABOVE = 50
-#: A diagram with a ridge shorter than this [m], or a vertex shared by more than three ridges,
-#: is near-degenerate: there qhull's merging of facets depends on the whole point set, so the
-#: neighbours are read from the full mirror instead, as are those of a ridge clipped shorter.
-_DEGENERATE_RIDGE = 1e-6
 
 
 class BoundedVoronoi(NamedTuple):
@@ -75,7 +73,7 @@ def bounded_voronoi(points: np.ndarray, size: float = 1.0) -> BoundedVoronoi:
     n = len(points)
     if n == 1:
         return BoundedVoronoi(cells=[_square(size)], neighbours=np.zeros((0, 2), dtype=np.intp))
-    vor = _qhull(_mirrored(points, size))
+    vor = qhull_voronoi(_mirrored(points, size))
     cells = _cells(vor, n, size)
     ridges = vor.ridge_points
     inside = np.flatnonzero((ridges[:, 0] < n) & (ridges[:, 1] < n))
@@ -107,118 +105,33 @@ def voronoi_neighbours(points: np.ndarray, size: float = 1.0) -> np.ndarray:
     return VoronoiDiagram(points, size).neighbours
 
 
-class Ridges(NamedTuple):
-    """The ridges between generators of their (unclipped) Voronoi diagram, as segments that
-    reach beyond the square where a ridge is unbounded.
-
-    Attributes:
-        pairs: The two generators of each ridge. Shape (k, 2) int.
-        ends: Its end points. Shape (k, 2, 2) [m]: ridge, end, (x, y).
-        sound: False if a ridge is shorter than 1e-6 m or a vertex joins more than three
-            ridges (near-degenerate: qhull's merging of facets may have dropped a ridge), or a
-            generator has no ridge (qhull dropped it: it coincides with another).
-    """
-
-    pairs: np.ndarray
-    ends: np.ndarray
-    sound: bool
-
-
-def ridges(points: np.ndarray, radius: float) -> Ridges:
-    """The ridges of the generators' Voronoi diagram, as far as the disk of ``radius`` about
-    the origin reaches.
-
-    Within the arena these are the bounded diagram's ridges between two generators (a cell
-    clipped to the square is the unclipped cell within it), from a diagram of n points rather
-    than the mirror's 5n. An unbounded ridge, between two neighbours on the convex hull,
-    leaves its finite vertex s perpendicular to the hull edge, away from the generators'
-    centroid (which lies strictly inside the hull); it is cut at least |s| + radius from s,
-    beyond every point of the disk. The last result is kept: the tracker and the policy of one
-    tick both read the robots' ridges, the policy for a smaller disk than the tracker's.
-
-    Args:
-        points: Generators, at least 3, not all collinear. Shape (n, 2) [m].
-        radius: The disk about the origin that the ridges must cross [m].
-
-    Raises:
-        ValueError: If qhull fails (coincident or collinear generators).
-    """
-    global _LAST_RIDGES
-    points = np.asarray(points, dtype=float)
-    key = (points.shape, points.tobytes())
-    last = _LAST_RIDGES
-    if last is not None and last[0] == key and last[1] >= radius:
-        return last[2]  # rays cut further out still cross the smaller disk
-    result = _ridges(points, radius)
-    _LAST_RIDGES = (key, radius, result)  # one tuple, replaced whole
-    return result
-
-
-_LAST_RIDGES: tuple[tuple[tuple[int, ...], bytes], float, Ridges] | None = None
-
-
-def _ridges(points: np.ndarray, radius: float) -> Ridges:
-    """:func:`ridges`, computed."""
-    vor = _qhull(points)
-    pairs = vor.ridge_points.astype(np.intp)
-    ids = np.asarray(vor.ridge_vertices, dtype=np.intp).reshape(-1, 2)
-    ends = vor.vertices[ids]  # a ray's -1 reads the last vertex; replaced below
-    ray = np.flatnonzero(np.any(ids < 0, axis=1))
-    if len(ray):
-        start = vor.vertices[ids[ray].max(axis=1)]
-        a, b = points[pairs[ray, 0]], points[pairs[ray, 1]]
-        ends[ray] = ray_segments(start, a, b, points.mean(axis=0), radius)
-    finite = ids[(ids >= 0).all(axis=1)]
-    length = np.linalg.norm(vor.vertices[finite[:, 0]] - vor.vertices[finite[:, 1]], axis=1)
-    degree = np.bincount(ids[ids >= 0], minlength=len(vor.vertices))
-    # A generator that qhull dropped (it coincides with another) has no ridge.
-    every_generator = bool(np.bincount(pairs.ravel(), minlength=len(points)).all())
-    sound = every_generator and not ((length < _DEGENERATE_RIDGE).any() or (degree > 3).any())
-    pairs.flags.writeable = ends.flags.writeable = False  # shared through the cache
-    return Ridges(pairs, ends, bool(sound))
-
-
-def ray_segments(
-    start: np.ndarray, a: np.ndarray, b: np.ndarray, inside: np.ndarray, radius: float
-) -> np.ndarray:
-    """Unbounded ridges as segments, shape (r, 2, 2) [m]: each from its finite vertex ``start``
-    (shape (r, 2) [m]) perpendicular to its convex-hull edge from ``a`` to ``b`` (shapes (r, 2)
-    [m]), away from ``inside``, a point strictly inside the hull (shape (2,) or (r, 2) [m]),
-    and |start| + radius long, so past every point of the disk of ``radius`` about the origin.
-    """
-    edge = b - a
-    normal = np.column_stack([-edge[:, 1], edge[:, 0]]) / np.hypot(*edge.T)[:, None]
-    outward = np.sign(np.einsum("ij,ij->i", 0.5 * (a + b) - inside, normal))
-    reach = np.hypot(*start.T) + radius
-    segments = np.empty((len(start), 2, 2))
-    segments[:, 0] = start
-    segments[:, 1] = start + (outward * reach)[:, None] * normal
-    return segments
-
-
 class VoronoiDiagram:
     """qhull's diagram of the generators mirrored across the walls, built once, read twice.
 
     Args:
         points: Generators, strictly inside the square and pairwise distinct. Shape (n, 2) [m].
         size: Side of the square [m].
+        memo: The run's memo of the generators' plain ridges, shared with the tick's other
+            readers of the same points (the partition tracker); None: computed here.
 
     Raises:
         ValueError: If qhull fails (coincident generators).
     """
 
-    def __init__(self, points: np.ndarray, size: float = 1.0) -> None:
+    def __init__(
+        self, points: np.ndarray, size: float = 1.0, *, memo: RidgeMemo | None = None
+    ) -> None:
         self._points = points = np.asarray(points, dtype=float)
-        self.n, self.size = len(points), size
+        self.n, self.size, self._memo = len(points), size, memo
         self._full: Voronoi | None = None
         self._pairs: np.ndarray | None = None
         if self.n < 2:  # one cell is the whole square; no diagram to build
             self._pairs = np.zeros((0, 2), dtype=np.intp)
             return
         if self.n > PLAIN_DIAGRAM_ABOVE:
-            self._pairs = _clipped_neighbours(points, size)
+            self._pairs = _clipped_neighbours(points, size, memo)
         if self._pairs is None:
-            self._full = _qhull(_mirrored(points, size))
+            self._full = qhull_voronoi(_mirrored(points, size))
 
     @cached_property
     def neighbours(self) -> np.ndarray:
@@ -236,10 +149,10 @@ class VoronoiDiagram:
         if self.n < 2:
             return [_square(self.size)] if self.n else []
         if self._full is None:  # only the plain diagram was built
-            cells = _clipped_cells(self._points, self.size)
+            cells = _clipped_cells(self._points, self.size, self._memo)
             if cells is not None:
                 return cells
-            self._full = _qhull(_mirrored(self._points, self.size))
+            self._full = qhull_voronoi(_mirrored(self._points, self.size))
         return _cells(self._full, self.n, self.size)
 
     def lazy_cells(self) -> LazyCells:
@@ -271,43 +184,51 @@ class LazyCells(Sequence[np.ndarray]):
         return iter(self._diagram.cells)
 
 
-def _clipped_neighbours(points: np.ndarray, size: float) -> np.ndarray | None:
+def _plain_ridges(points: np.ndarray, size: float, memo: RidgeMemo | None) -> Ridges | None:
+    """The generators' own ridges as far as 2 ``size`` (the memo's, if given; a disk holding
+    the square), or None where qhull fails on them."""
+    try:
+        return ridges(points, 2.0 * size) if memo is None else memo.ridges(points, 2.0 * size)
+    except ValueError:  # collinear generators: the mirror's diagram is not
+        return None
+
+
+def _clipped_neighbours(
+    points: np.ndarray, size: float, memo: RidgeMemo | None
+) -> np.ndarray | None:
     """:func:`_neighbours` of the full mirror, from the generators' own diagram: the pairs
     whose ridge, clipped to the square, is longer than _MIN_RIDGE (inside the square the
     clipped cells are the mirror's cells). None where rounding could tell the two apart: an
-    unsound diagram (see :func:`ridges`), or a ridge clipped to less than _DEGENERATE_RIDGE."""
+    unsound diagram (see :class:`~masnet_mj.voronoi_ridges.Ridges`), or a ridge clipped to
+    less than DEGENERATE_RIDGE, where qhull's merging depends on the whole point set."""
     if len(points) < 3:
         return None
-    try:
-        diagram = ridges(points, 2.0 * size)
-    except ValueError:  # collinear generators: the mirror's diagram is not
-        return None
-    if not diagram.sound:
+    diagram = _plain_ridges(points, size, memo)
+    if diagram is None or not diagram.sound:
         return None
     length = _clipped_lengths(diagram.ends, size)
-    if ((length > 0.0) & (length < _DEGENERATE_RIDGE)).any():
+    if ((length > 0.0) & (length < DEGENERATE_RIDGE)).any():
         return None
     pairs = np.sort(diagram.pairs[length > _MIN_RIDGE], axis=1)
     order = np.lexsort((pairs[:, 1], pairs[:, 0]))
     return pairs[order].astype(np.intp)
 
 
-def _clipped_cells(points: np.ndarray, size: float) -> list[np.ndarray] | None:
+def _clipped_cells(
+    points: np.ndarray, size: float, memo: RidgeMemo | None
+) -> list[np.ndarray] | None:
     """The cells clipped to the square, each the square cut by the half-planes of its plain
     diagram's ridges (:mod:`~masnet_mj.halfplanes`): a cell is the intersection of the
     half-planes of its Delaunay neighbours, and within the square that is its clipped cell.
-    6-8 ms at 1000 generators with the tick's ridges cached (11-12 ms with qhull), where the
+    6-8 ms at 1000 generators with the tick's ridges memoised (11-12 ms with qhull), where the
     full mirror's qhull of 5000 points alone is ~25 ms (docs/swarm.md).
 
     A pair that qhull's merging drops (near-co-circular generators) has a ridge of length
     ~0, whose half-plane cuts nothing; a pair too many cuts nothing either. None where a
     generator has no ridge (qhull dropped it: it coincides with another) or qhull fails.
     """
-    try:
-        diagram = ridges(points, 2.0 * size)
-    except ValueError:  # collinear generators: the mirror's diagram is not
-        return None
-    if not np.bincount(diagram.pairs.ravel(), minlength=len(points)).all():
+    diagram = _plain_ridges(points, size, memo)
+    if diagram is None or not np.bincount(diagram.pairs.ravel(), minlength=len(points)).all():
         return None
     # A ridge wholly outside the square bounds no clipped cell: were a point of the square
     # beyond its line in the cell without it, the segment from the generator to that point
@@ -339,13 +260,6 @@ def _clipped_lengths(ends: np.ndarray, size: float) -> np.ndarray:
                 leave = np.where(p > 0.0, np.minimum(leave, t), leave)
     inside = ~outside & (leave > enter)
     return np.where(inside, (leave - enter) * np.hypot(step[:, 0], step[:, 1]), 0.0)
-
-
-def _qhull(points: np.ndarray) -> Voronoi:
-    try:
-        return Voronoi(points)
-    except QhullError as exc:
-        raise ValueError(f"Voronoi diagram failed (coincident generators?): {exc}") from None
 
 
 def _neighbours(vor: Voronoi, n: int) -> np.ndarray:

@@ -16,25 +16,13 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from masnet_mj import mujoco_messages
 from masnet_mj.model_files import models_dir
 from masnet_mj.naming import robot_prefix, source_prefix
 from masnet_mj.spec_copy import copy_model
 
 #: Side of the arena that ``models/arena.xml`` describes [m].
 MODEL_ARENA_SIZE = 1.0
-
-#: MuJoCo's warning texts since the process started, at most MAX_MESSAGES of them. MuJoCo
-#: would otherwise append them to ``MUJOCO_LOG.TXT`` in the working directory.
-MESSAGES: list[str] = []
-MAX_MESSAGES = 20
-
-
-def _keep_message(text: str) -> None:
-    if len(MESSAGES) < MAX_MESSAGES:
-        MESSAGES.append(text)
-
-
-mujoco.set_mju_user_warning(_keep_message)
 
 
 def build_spec(
@@ -172,6 +160,8 @@ class World:
             force_limit: Motor limit [N]; None keeps ``models/robot.xml``'s.
             arena_size: Side of the arena [m] (``arena.size``).
         """
+        # Before anything MuJoCo does: its warnings go to the runs, not MUJOCO_LOG.TXT.
+        mujoco_messages.install()
         n, s = len(robot_positions), len(source_positions)
         spec = build_spec(n, s, timestep=timestep, force_limit=force_limit, arena_size=arena_size)
         model = spec.compile()
@@ -243,28 +233,24 @@ class World:
             self.data.mocap_pos[self.mocap_ids, :2] = positions
 
     def step(self, force: np.ndarray, n_steps: int) -> None:
-        """Hold the motor forces for n_steps physics steps (one ``mj_step`` call).
+        """Hold the motor forces for n_steps physics steps.
 
-        Robot-robot contacts are counted at every step, exactly as a loop of single steps
-        would: MuJoCo's control callback runs inside each step, after collision detection, and
-        sees that step's contacts (the ones ``data.contact`` holds after it).
+        Robot-robot contacts are counted at every step: after ``mj_step``, ``data.contact``
+        holds the contacts its collision detection found. One ``mj_step`` per step rather
+        than ``nstep=n_steps`` with a control callback that counts them: the same states to
+        the bit, and no process-global callback that two worlds in two threads would swap
+        under each other.
 
         Args:
             force: Shape (n, 2) [N]; MuJoCo clamps it to ctrlrange as well.
             n_steps: Number of physics steps.
         """
-        self.data.ctrl[self.actuator_ids] = force
-        previous = mujoco.get_mjcb_control()
-        mujoco.set_mjcb_control(self._count_contacts)
-        try:
-            mujoco.mj_step(self.model, self.data, nstep=n_steps)
-        finally:
-            mujoco.set_mjcb_control(previous)
-
-    def _count_contacts(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
-        # Our own model and data; the callback's arguments are the same ones.
-        if self.data.ncon:
-            self.contact_count += self.robot_contacts()
+        model, data = self.model, self.data
+        data.ctrl[self.actuator_ids] = force
+        for _ in range(n_steps):
+            mujoco.mj_step(model, data)
+            if data.ncon:
+                self.contact_count += self.robot_contacts()
 
     def robot_contacts(self) -> int:
         """Robot-robot contacts in the current state."""

@@ -30,13 +30,18 @@ def paper_runs():
 
 @pytest.fixture(autouse=True)
 def _restore_policy_registry():
-    """Policies that a test registers (the README example, test policies) end with the test."""
+    """Policies that a test registers (the README example, test policies) end with the test,
+    in the policy registry and in the scenario's table of names that it fills in."""
     from masnet_mj.policies import registry
+    from masnet_mj.scenario import algorithms
 
     saved = dict(registry._POLICIES)
+    saved_traits = dict(algorithms._ALGORITHMS)
     yield
     registry._POLICIES.clear()
     registry._POLICIES.update(saved)
+    algorithms._ALGORITHMS.clear()
+    algorithms._ALGORITHMS.update(saved_traits)
 
 
 #: The test modules that exercise third-party APIs (Rerun, the viewer, videos, Ray, mink and

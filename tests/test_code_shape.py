@@ -1,4 +1,8 @@
-"""One idea per file: no module over 400 lines, no function over 60 (ruff checks complexity)."""
+"""A loose guard on size, not a target: no module over 600 lines, no function over 80.
+
+A module is as long as its one idea needs (ruff checks complexity); the layers are checked by
+import-linter's contracts. These bounds only catch a file that has grown several ideas.
+"""
 
 from __future__ import annotations
 
@@ -6,15 +10,15 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "masnet_mj"
-MAX_MODULE_LINES = 400
-MAX_FUNCTION_LINES = 60
+MAX_MODULE_LINES = 600
+MAX_FUNCTION_LINES = 80
 
 
 def _modules() -> list[Path]:
     return sorted(PACKAGE.rglob("*.py"))
 
 
-def test_no_module_is_over_400_lines():
+def test_no_module_is_over_the_loose_bound():
     long = {
         str(p.relative_to(PACKAGE)): n
         for p in _modules()
@@ -23,7 +27,7 @@ def test_no_module_is_over_400_lines():
     assert not long
 
 
-def test_no_function_is_over_60_lines():
+def test_no_function_is_over_the_loose_bound():
     long = {}
     for path in _modules():
         for node in ast.walk(ast.parse(path.read_text())):

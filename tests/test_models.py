@@ -19,7 +19,7 @@ from masnet_mj.world import models_dir
 
 MODEL_FILES = sorted(models_dir().glob("*.xml"))
 # The paper's scenarios; the swarm ones are benchmarks (benchmarks/run.py), too big to run here.
-SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "scenarios").glob("paper-*.toml"))
+SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "scenarios").glob("*.toml"))
 SEED = 0
 
 

@@ -16,7 +16,8 @@ from masnet_mj.partition.power import (
 from masnet_mj.partition.power_ridges import PowerCells, power_ridges
 from masnet_mj.partition.raster import SensorGrid
 from masnet_mj.scenario import load_scenario
-from masnet_mj.voronoi import VoronoiDiagram, ridges
+from masnet_mj.voronoi import VoronoiDiagram
+from masnet_mj.voronoi_ridges import ridges
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 

@@ -6,6 +6,7 @@ import pytest
 from masnet_mj.partition import PartitionTracker, nearest_robot_brute_force, partition
 from masnet_mj.partition.raster import TOLERANCE, SensorGrid, grid_assignment
 from masnet_mj.placement import grid_sensors
+from masnet_mj.voronoi_ridges import RidgeMemo
 
 
 def _assign(sensors: np.ndarray, robots: np.ndarray) -> np.ndarray | None:
@@ -152,3 +153,20 @@ def test_tracker_falls_back_and_returns_to_the_ridges():
     no_raster = PartitionTracker(sensors, 1 / 2500, static_readings=np.ones(2500), raster=False)
     no_raster.update(sequence[0])
     assert not no_raster.last_rastered
+
+
+def test_tracker_reads_the_ridges_through_the_runs_memo():
+    sensors = grid_sensors(50, 50)
+    robots = np.random.default_rng(6).uniform(0, 1, (60, 2))
+    memo = RidgeMemo()
+    tracker = PartitionTracker(sensors, 1 / 2500, static_readings=np.ones(2500), ridge_memo=memo)
+    plain = PartitionTracker(sensors, 1 / 2500, static_readings=np.ones(2500))
+    got, expected = tracker.update(robots), plain.update(robots)
+    assert tracker.last_rastered
+    np.testing.assert_array_equal(got.assignment, expected.assignment)
+    np.testing.assert_array_equal(got.centroids, expected.centroids)
+    # The memo holds the tracker's ridges (for the disk of every sensor): a reader of the same
+    # robots for a smaller disk, as the policy's diagram is, gets them without a new diagram.
+    grid = SensorGrid.of(sensors)
+    assert grid is not None
+    assert memo.ridges(robots, 2.0) is memo.ridges(robots, grid.reach())

@@ -135,3 +135,76 @@ def test_default_keys_decide_as_the_paper_rule():
     got = policy.decide(obs, np.random.default_rng(5)).targets
     for a, b in zip(got, expected, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_reset_starts_a_run_that_decides_as_the_first():
+    policy = _consensus_policy(decision_period=0.1, target_smoothing=0.05)
+
+    def run() -> list:
+        rng = np.random.default_rng(7)
+        return [policy.decide(_observation(tick), rng).targets for tick in range(7)]
+
+    first = run()
+    policy.reset()
+    again = run()
+    for a, b in zip(first, again, strict=True):
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
+def test_a_new_random_stream_without_reset_continues_the_run():
+    # The run's ticks are counted from reset(), not from the identity of the random stream:
+    # the third tick of a 5-tick decision period keeps the first tick's choice.
+    policy = _consensus_policy(decision_period=0.1)
+    first = policy.decide(_observation(0), np.random.default_rng(0)).targets
+    policy.decide(_observation(1), np.random.default_rng(1))
+    third = policy.decide(_observation(2), np.random.default_rng(2)).targets
+    np.testing.assert_array_equal(third.modes, first.modes)
+    np.testing.assert_array_equal(third.leaders, first.leaders)
+    policy.reset()
+    fresh = policy.decide(_observation(2), np.random.default_rng(2)).targets
+    expected = _consensus_policy(decision_period=0.1).decide(
+        _observation(2), np.random.default_rng(2)
+    )
+    for x, y in zip(fresh, expected.targets, strict=True):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_the_policys_diagram_reads_the_runs_memo():
+    import dataclasses
+
+    from masnet_mj.partition import Partition
+    from masnet_mj.policies import Observation
+    from masnet_mj.policies.consensus import ConsensusPolicy
+    from masnet_mj.scenario import PolicyConfig, Scenario
+    from masnet_mj.voronoi import PLAIN_DIAGRAM_ABOVE
+    from masnet_mj.voronoi_ridges import RidgeMemo
+
+    class Handing(RidgeMemo):
+        def __init__(self):
+            super().__init__()
+            self.handed = []
+
+        def ridges(self, points, radius):
+            got = super().ridges(points, radius)
+            self.handed.append(got)
+            return got
+
+    n = PLAIN_DIAGRAM_ABOVE + 10  # the policy's diagram reads the plain ridges
+    scenario = Scenario(policy=PolicyConfig(algorithm="consensus"))
+    robots_config = dataclasses.replace(scenario.robots, count=n, start_box=((0, 0), (1, 1)))
+    scenario = dataclasses.replace(scenario, robots=robots_config)
+    policy = ConsensusPolicy(scenario)
+    rng = np.random.default_rng(8)
+    robots = rng.uniform(0.05, 0.95, (n, 2))
+    part = Partition(np.zeros(0, int), rng.uniform(0.01, 0.1, n), robots + 0.01)
+    memo = Handing()
+    kept = memo.ridges(robots, 3.0)  # the tracker's of this tick, for a larger disk
+    observation = Observation(robots, np.zeros((n, 2)), part, np.zeros((0, 2)), ridges=memo)
+    with_memo = policy.decide(observation, np.random.default_rng(1))
+    assert len(memo.handed) == 2 and memo.handed[1] is kept  # no second qhull diagram
+    policy.reset()
+    without = policy.decide(observation._replace(ridges=None), np.random.default_rng(1))
+    np.testing.assert_array_equal(with_memo.temporary_links, without.temporary_links)
+    for x, y in zip(with_memo.targets, without.targets, strict=True):
+        np.testing.assert_array_equal(x, y)

@@ -136,3 +136,46 @@ def test_the_cells_a_run_draws_are_the_power_cells_its_robots_serve():
     # ... and they are not the Voronoi cells of the same positions
     plain = VoronoiDiagram(state.positions, 1.0).cells
     assert any(len(a) != len(b) or not np.allclose(a, b) for a, b in zip(cells, plain, strict=True))
+
+
+def _fixed_robots_observations(ticks):
+    from masnet_mj.policies import Observation
+
+    robots = np.random.default_rng(9).uniform(0.1, 0.9, (12, 2))
+    part = partition(*_paper_field(20)[:2], robots, 1.0 / 400)
+    return [Observation(robots, np.zeros_like(robots), part, SOURCES)] * ticks
+
+
+def _paper_policy():
+    scenario = Scenario(
+        sensors=SensorConfig(grid=(20, 20)),
+        policy=Scenario().policy.__class__(algorithm="power-equitable"),
+    )
+    return PowerEquitablePolicy(scenario)
+
+
+def test_reset_starts_the_ascent_again_from_zero_weights():
+    policy = _paper_policy()
+
+    def run():
+        rng = np.random.default_rng(0)
+        decisions = [policy.decide(o, rng) for o in _fixed_robots_observations(3)]
+        return [d.targets.positions for d in decisions], policy.weights.copy()
+
+    first_targets, first_weights = run()
+    assert np.any(first_weights != 0.0)
+    policy.reset()
+    np.testing.assert_array_equal(policy.weights, np.zeros(12))
+    again_targets, again_weights = run()
+    np.testing.assert_array_equal(again_weights, first_weights)
+    for a, b in zip(first_targets, again_targets, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_a_new_random_stream_without_reset_warm_starts_from_the_last_weights():
+    policy, fresh = _paper_policy(), _paper_policy()
+    observation = _fixed_robots_observations(1)[0]
+    policy.decide(observation, np.random.default_rng(0))
+    policy.decide(observation, np.random.default_rng(1))  # the run goes on
+    fresh.decide(observation, np.random.default_rng(1))
+    assert np.any(policy.weights != fresh.weights)

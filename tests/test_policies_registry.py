@@ -16,7 +16,7 @@ from masnet_mj.policies import (
     policy_names,
     register_policy,
 )
-from masnet_mj.scenario import load_scenario
+from masnet_mj.scenario import GasConfig, PolicyConfig, Scenario, load_scenario
 
 
 def test_shipped_policies_are_registered_in_order():
@@ -60,3 +60,34 @@ def test_a_registered_policy_is_made_from_the_scenario(scenario_dir):
     )
     policy = make_policy(scenario)
     assert isinstance(policy, _Still) and len(policy.eternal_links) == 0
+
+
+class _Graphed(_Still):
+    """Uses the eternal graph: the scenario checks the graph keys for it."""
+
+    uses_graph = True
+
+
+class _Plumed(_Still):
+    """Integrates the analytic plumes: the scenario asks for the analytic gas."""
+
+    needs_plumes = True
+
+
+def test_a_registered_policy_brings_its_traits_to_the_scenario_checks():
+    # The scenario imports no policy: registering the class is what its checks read.
+    register_policy("test-graphed", _Graphed)
+    with pytest.raises(ScenarioError) as err:
+        PolicyConfig(algorithm="test-graphed", ba_edges=4)
+    assert str(err.value) == (
+        "PolicyConfig: policy.ba_edges: must be at most 3 (the seed graph has 3 nodes)"
+    )
+    register_policy("test-plumed", _Plumed)
+    with pytest.raises(ScenarioError) as err:
+        Scenario(
+            policy=PolicyConfig(algorithm="test-plumed"), gas=GasConfig(model="neutralization")
+        )
+    assert str(err.value) == (
+        "Scenario: policy.algorithm: 'test-plumed' integrates the analytic plumes, so it needs "
+        "gas.model = 'analytic'"
+    )

@@ -130,8 +130,7 @@ def test_min_pair_distance_reused_from_the_safety_layer_is_the_metric(scenario_d
     reused = []
 
     def check(state) -> None:
-        closest = sim.safety.last_closest
-        reused.append(closest is not None and closest[0] is state.positions)
+        reused.append(state.reference.closest is not None)
         assert state.min_pair_distance == metrics.min_pair_distance(state.positions)
 
     sim.run(observers=[check])

@@ -75,3 +75,25 @@ def test_cells_without_the_policys_are_the_arenas_voronoi_cells_at_any_size() ->
     assert cells is not None
     for got, expected in zip(cells, bounded_voronoi(positions, 1.0).cells, strict=True):
         np.testing.assert_array_equal(got, expected)
+
+
+def test_cells_read_the_runs_memo_and_equal_the_cells_without_it() -> None:
+    from masnet_mj.voronoi_ridges import RidgeMemo
+
+    positions = np.random.default_rng(3).uniform(0.02, 1.98, (80, 2))
+    memo = RidgeMemo()
+    kept = memo.ridges(positions, 6.0)  # the tracker's of this tick, for a larger disk
+    handed: list[object] = []
+    ask = memo.ridges
+
+    def counted(points: np.ndarray, radius: float):
+        handed.append(ask(points, radius))
+        return handed[-1]
+
+    memo.ridges = counted  # type: ignore[method-assign]
+    through = _state(positions=positions, arena_size=2.0, ridges=memo).cells
+    plain = _state(positions=positions, arena_size=2.0).cells
+    assert through is not None and plain is not None and len(through) == 80
+    for a, b in zip(through, plain, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert handed and all(r is kept for r in handed)  # no second qhull diagram

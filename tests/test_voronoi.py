@@ -9,6 +9,7 @@ from masnet_mj.voronoi import (
     bounded_voronoi,
     voronoi_neighbours,
 )
+from masnet_mj.voronoi_ridges import RidgeMemo, Ridges
 
 
 def _area(poly):
@@ -272,3 +273,31 @@ def test_plain_diagram_falls_back_when_degenerate_and_builds_the_mirror_only_for
     for a, e in zip(diagram.cells, bounded_voronoi(points, 3.0).cells, strict=True):
         _assert_same_polygon(a, e, 3e-12)
     assert diagram._full is None  # the cells were cut from the square, not the mirror's
+
+
+class _CountingMemo(RidgeMemo):
+    """A memo that records every ridge set it hands out."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.handed: list[Ridges] = []
+
+    def ridges(self, points: np.ndarray, radius: float) -> Ridges:
+        got = super().ridges(points, radius)
+        self.handed.append(got)
+        return got
+
+
+@pytest.mark.parametrize(("n", "size"), [(PLAIN_DIAGRAM_ABOVE + 1, 1.0), (300, 5.0)])
+def test_a_diagram_through_a_memo_is_the_diagram_without_one(n: int, size: float) -> None:
+    points = _clustered_layout(n, size, 0)
+    memo = _CountingMemo()
+    kept = memo.ridges(points, 3.0 * size)  # the tracker's, for a larger disk, first
+    diagram = VoronoiDiagram(points, size, memo=memo)
+    plain = VoronoiDiagram(points, size)
+    assert diagram._full is None and plain._full is None  # both read the plain diagram
+    np.testing.assert_array_equal(diagram.neighbours, plain.neighbours)
+    for a, e in zip(diagram.cells, plain.cells, strict=True):
+        np.testing.assert_array_equal(a, e)
+    # The neighbours and the cells both read the tracker's ridges: no second qhull diagram.
+    assert len(memo.handed) == 3 and all(r is kept for r in memo.handed)

@@ -11,25 +11,13 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
+# The step's stability bound lives below the scenario layer, which checks it when a scenario is
+# built; it is re-exported here, beside the step it bounds.
+from masnet_mj.gas_stability import stability_number as stability_number
+
 #: The five-point Laplacian stencils along y (rows) and x (columns), without the 1/h^2.
 _D2_ROWS = np.array([[0.0, 1.0, 0.0], [0.0, -2.0, 0.0], [0.0, 1.0, 0.0]])
 _D2_COLS = _D2_ROWS.T
-
-
-def stability_number(diffusion: float, wind: tuple[float, float], dt: float, h: float) -> float:
-    """The explicit step's stability number, 4 D dt / h^2 + (|w_x| + |w_y|) dt / h.
-
-    At most 1, every new cell value is a combination of old ones with non-negative weights, so
-    the step keeps the gas non-negative and never amplifies it (with no wind this is the usual
-    D dt / h^2 <= 1/4 of the 2-D heat equation; with no diffusion, the upwind CFL <= 1).
-
-    Args:
-        diffusion: D [m^2/s].
-        wind: (w_x, w_y) [m/s].
-        dt: Step [s].
-        h: The smaller cell side [m].
-    """
-    return 4.0 * diffusion * dt / h**2 + (abs(wind[0]) + abs(wind[1])) * dt / h
 
 
 def diffuse(u: np.ndarray, diffusion: float, dt: float, hx: float, hy: float) -> np.ndarray:

@@ -11,9 +11,9 @@ facet's third generator. A generator whose lifted point lies above the lower hul
 cell and no ridge.
 
 The vertices are solved here from the generators (two equal-power equations), not read off
-qhull's plane equations. The result is a :class:`~masnet_mj.voronoi.Ridges`, the form
+qhull's plane equations. The result is a :class:`~masnet_mj.voronoi_ridges.Ridges`, the form
 :func:`~masnet_mj.partition.raster.raster_nearest` reads; with every weight equal it is the
-Voronoi diagram's (:func:`~masnet_mj.voronoi.ridges`). Plain numpy and scipy.
+Voronoi diagram's (:func:`~masnet_mj.voronoi_ridges.ridges`). Plain numpy and scipy.
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from masnet_mj.halfplanes import clip_square
-from masnet_mj.voronoi import Ridges, ray_segments
+from masnet_mj.voronoi_ridges import Ridges, ray_segments
 
 #: A diagram with a ridge shorter than this [m] is near-degenerate (as in
-#: :mod:`~masnet_mj.voronoi`): qhull's triangulated facets there depend on rounding.
+#: :mod:`~masnet_mj.voronoi_ridges`): qhull's triangulated facets there depend on rounding.
 DEGENERATE_RIDGE = 1e-6
 #: A facet whose unit normal has |z| below this is vertical: collinear generators on the hull.
 _VERTICAL = 1e-12

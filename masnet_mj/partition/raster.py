@@ -22,9 +22,8 @@ Why it equals the brute-force rule (argmin of the squared distance, lowest index
   cell than the one its run lies in.
 
 The diagram must be sound: a ridge that qhull merged away would not be crossed. The caller
-passes a diagram that is not near-degenerate (:attr:`~masnet_mj.voronoi.VoronoiDiagram.
-near_degenerate`), where the tests find the chain check and the bands catch everything. Plain
-numpy and scipy.
+passes a diagram that is not near-degenerate (:attr:`~masnet_mj.voronoi_ridges.Ridges.sound`),
+where the tests find the chain check and the bands catch everything. Plain numpy and scipy.
 """
 
 from __future__ import annotations
@@ -35,7 +34,7 @@ from typing import NamedTuple
 import numpy as np
 
 from masnet_mj.partition.nearest import nearest_two
-from masnet_mj.voronoi import ridges
+from masnet_mj.voronoi_ridges import RidgeMemo, ridges
 
 #: Sensors closer than this fraction of the arena's side to a ridge are decided by the exact
 #: rule (about 10^6 times qhull's rounding of a vertex, and 10^-3 of a 1000 x 1000 grid's
@@ -89,19 +88,27 @@ class SensorGrid(NamedTuple):
 
 
 def grid_assignment(
-    grid: SensorGrid, robots: np.ndarray, reach: float, tolerance: float
+    grid: SensorGrid,
+    robots: np.ndarray,
+    reach: float,
+    tolerance: float,
+    *,
+    memo: RidgeMemo | None = None,
 ) -> tuple[np.ndarray, int] | None:
-    """:func:`raster_nearest` from the robots' own diagram (:func:`~masnet_mj.voronoi.ridges`),
-    or None if qhull cannot build it (coincident or collinear robots) or it is near-degenerate.
+    """:func:`raster_nearest` from the robots' own diagram
+    (:func:`~masnet_mj.voronoi_ridges.ridges`), or None if qhull cannot build it (coincident or
+    collinear robots) or it is near-degenerate.
 
     Args:
         grid: The sensors.
         robots: Robot positions, at least 3. Shape (n, 2) [m].
         reach: Radius about the origin of a disk holding every sensor [m].
         tolerance: As for :func:`raster_nearest` [m].
+        memo: The run's memo of the robots' ridges, which the tick's policy reads again
+            (:class:`~masnet_mj.voronoi_ridges.RidgeMemo`); None: computed here.
     """
     try:
-        diagram = ridges(robots, reach)
+        diagram = ridges(robots, reach) if memo is None else memo.ridges(robots, reach)
     except ValueError:
         return None
     if not diagram.sound:

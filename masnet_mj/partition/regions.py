@@ -1,11 +1,17 @@
 """A grid of regions over the sensors, so that a robot's step spends only nearby budgets.
 
-Used by :class:`~masnet_mj.partition.PartitionTracker`. Plain numpy.
+Used by :class:`~masnet_mj.partition.PartitionTracker`: a region's budget grows by twice the
+largest step near it (:meth:`Regions.spread`), a lone region's by the sum of the two largest
+steps (:func:`two_largest_sum`). Plain numpy.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+#: Up to this many robots, the two largest steps by sorting a Python list: Python beats a
+#: numpy partition's call overhead.
+FEW_ROBOTS = 64
 
 
 class Regions:
@@ -60,3 +66,20 @@ class Regions:
         rows = np.maximum(np.maximum(padded[:-2], padded[1:-1]), padded[2:])
         near = np.maximum(np.maximum(rows[:, :-2], rows[:, 1:-1]), rows[:, 2:])
         return near.ravel()
+
+
+def two_largest_sum(values: np.ndarray) -> float:
+    """The sum of the two largest values (of all, if fewer than two). Shape (n,) [m]."""
+    if len(values) < 2:
+        return float(values.sum())
+    if len(values) <= FEW_ROBOTS:
+        return two_largest_sum_py(values.tolist())
+    return float(np.partition(values, -2)[-2:].sum())
+
+
+def two_largest_sum_py(values: list[float]) -> float:
+    """:func:`two_largest_sum` of a list of Python floats, as it sums them."""
+    if len(values) < 2:
+        return float(np.sum(values))
+    first, second = sorted(values)[-2:]
+    return first + second

@@ -22,7 +22,8 @@ from masnet_mj.partition.nearest import (
     nearest_two,
 )
 from masnet_mj.partition.raster import SensorGrid, grid_assignment
-from masnet_mj.partition.regions import Regions
+from masnet_mj.partition.regions import FEW_ROBOTS, Regions, two_largest_sum, two_largest_sum_py
+from masnet_mj.voronoi_ridges import RidgeMemo
 
 # The tracker's cell moments are updated incrementally in floating point; every this many
 # updates they are summed afresh, so rounding never accumulates over a long run.
@@ -32,7 +33,6 @@ _FEW_MOVES = 64
 # With one region, the due sensors are looked for among the candidates of a scan that reached
 # this many ticks' spending ahead (at the last tick's rate); see PartitionTracker._due.
 _HORIZON_TICKS = 4.0
-_FEW_ROBOTS = 64  # up to this many robots, the two largest steps by sorting a Python list
 
 
 class PartitionTracker:
@@ -74,6 +74,8 @@ class PartitionTracker:
             small, so H1 from moments keeps its precision. Shape (2,) [m].
         raster: Assign sensors on a grid from the Voronoi ridges with more than 32 robots
             (False: always by certificates, as the tests of that path need).
+        ridge_memo: The run's memo of the robots' Voronoi ridges, which the tick's policy
+            reads again (:class:`~masnet_mj.voronoi_ridges.RidgeMemo`); None: computed here.
     """
 
     def __init__(
@@ -83,6 +85,8 @@ class PartitionTracker:
         static_readings: np.ndarray | None = None,
         origin: tuple[float, float] = (0.5, 0.5),
         raster: bool = True,
+        *,
+        ridge_memo: RidgeMemo | None = None,
     ) -> None:
         sensors = np.asarray(sensors, dtype=float)
         self.cell_area = float(cell_area)
@@ -115,6 +119,7 @@ class PartitionTracker:
         #: How many sensors the last update re-decided (from the ridges: by the exact rule).
         self.last_redecided = 0
         self._grid = SensorGrid.of(sensors) if raster else None
+        self._ridge_memo = ridge_memo
         self.last_rastered = False  #: whether the last update assigned from the ridges
         self._certified = False  # whether the keys (and pairs) certify the assignment
 
@@ -158,7 +163,7 @@ class PartitionTracker:
         if self._grid is None or len(robots) <= BRUTE_FORCE_MAX_ROBOTS:
             return None
         grid = self._grid
-        done = grid_assignment(grid, robots, grid.reach(), grid.tolerance())
+        done = grid_assignment(grid, robots, grid.reach(), grid.tolerance(), memo=self._ridge_memo)
         if done is None:
             return None
         self._certified = False  # the keys no longer describe the assignment
@@ -251,19 +256,17 @@ class PartitionTracker:
         regions = self._regions
         step = robots - previous
         step *= step
-        if regions.count == 1 and self._pairs is None and len(step) <= _FEW_ROBOTS:
+        if regions.count == 1 and self._pairs is None and len(step) <= FEW_ROBOTS:
             # Few robots: the same sums (sum over an axis of length 2 is x + y) and the same
             # correctly rounded square roots, by math.sqrt, and the budget's one addition, in
             # Python floats rather than numpy calls.
-            spent = _two_largest_sum_py(
-                [math.sqrt(d) for d in np.add.reduce(step, axis=1).tolist()]
-            )
+            spent = two_largest_sum_py([math.sqrt(d) for d in np.add.reduce(step, axis=1).tolist()])
             budget = float(self._budget[0]) + spent
             self._budget[0] = budget
             return self._due(budget + self._tol, spent)
         moves = np.sqrt(step[:, 0] + step[:, 1])
         if regions.count == 1:
-            spent = _two_largest_sum(moves)
+            spent = two_largest_sum(moves)
             self._budget += spent
             if self._pairs is not None:
                 self._budget_one += float(moves.max())
@@ -382,19 +385,3 @@ class PartitionTracker:
         return Partition(
             assignment=self.assignment, masses=m[:, 0] * self.cell_area, centroids=centroids
         )
-
-
-def _two_largest_sum(values: np.ndarray) -> float:
-    if len(values) < 2:
-        return float(values.sum())
-    if len(values) <= _FEW_ROBOTS:  # for a few robots, Python beats a numpy partition's overhead
-        return _two_largest_sum_py(values.tolist())
-    return float(np.partition(values, -2)[-2:].sum())
-
-
-def _two_largest_sum_py(values: list[float]) -> float:
-    """_two_largest_sum of a list of Python floats, as it sums them."""
-    if len(values) < 2:
-        return float(np.sum(values))
-    first, second = sorted(values)[-2:]
-    return first + second

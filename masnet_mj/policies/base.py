@@ -17,6 +17,7 @@ import numpy as np
 
 from masnet_mj.partition import Partition
 from masnet_mj.policies.targets import Targets
+from masnet_mj.voronoi_ridges import RidgeMemo
 
 if TYPE_CHECKING:
     from masnet_mj.scenario import Scenario
@@ -39,6 +40,9 @@ class Observation(NamedTuple):
             :func:`masnet_mj.layout.sensor_positions`, or None where unknown. Shape (m,).
         links_up: Which robot-robot links work this tick (a ``links_fail`` fault), or None
             when all do. Shape (n, n) bool, symmetric, True on the diagonal.
+        ridges: The run's memo of the robots' Voronoi ridges
+            (:class:`~masnet_mj.voronoi_ridges.RidgeMemo`), shared by everything that reads
+            them this tick; None: compute.
     """
 
     positions: np.ndarray
@@ -47,6 +51,7 @@ class Observation(NamedTuple):
     sources: np.ndarray
     readings: np.ndarray | None = None
     links_up: np.ndarray | None = None
+    ridges: RidgeMemo | None = None
 
 
 class Decision(NamedTuple):
@@ -95,7 +100,9 @@ class Policy(abc.ABC):
         self.eternal_links: np.ndarray = NO_LINKS
 
     def reset(self) -> None:  # noqa: B027 - a hook, deliberately empty by default
-        """Forget what earlier runs left behind; called at the start of every run."""
+        """Forget what earlier runs left behind; called at the start of every run, before its
+        first :meth:`decide`. A policy with state across ticks resets it here (and calls this
+        from ``__init__``, so that a policy used without a loop starts clean too)."""
 
     @abc.abstractmethod
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:

@@ -56,18 +56,25 @@ class ConsensusPolicy(Policy):
         self.smoother = TargetSmoother(p.target_smoothing, 1.0 / scenario.control.rate)
         self.rule = p.encroach
         self.hold = TargetHold(p.hold_distance)
-        self._run_rng: np.random.Generator | None = None
-        self._tick = 0
+        self._tick = 0  # ticks decided so far this run
         self._last: Targets | None = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Start a run: no ticks decided, no last choice, nothing smoothed or held."""
+        self._tick, self._last = 0, None
+        self.smoother.reset()
+        self.hold.reset()
 
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
         positions = observation.positions
-        # One diagram for the links and, built only if an observer reads them, the cells.
-        diagram = VoronoiDiagram(positions, self.arena_size)
+        # One diagram for the links and, built only if an observer reads them, the cells; its
+        # ridges are the tracker's of this tick when the run's memo is passed on.
+        diagram = VoronoiDiagram(positions, self.arena_size, memo=observation.ridges)
         temporary_links = diagram.neighbours
         centroids = observation.partition.centroids
-        self._count_tick(rng)
-        if self._last is None or self._tick % self.ticks_per_decision == 0:
+        tick, self._tick = self._tick, self._tick + 1
+        if self._last is None or tick % self.ticks_per_decision == 0:
             adjacency = graph.adjacency(self.n, self.eternal_links, temporary_links)
             if observation.links_up is not None:  # links that failed this tick carry nothing
                 adjacency &= observation.links_up
@@ -87,16 +94,6 @@ class ConsensusPolicy(Policy):
             targets = _keep_choice(self._last, positions, centroids)
         targets = self.hold.hold(self.smoother.smooth(targets), positions)
         return Decision(targets, temporary_links=temporary_links, cells=diagram.lazy_cells())
-
-    def _count_tick(self, rng: np.random.Generator) -> None:
-        # Each run hands the policy a fresh random stream: a new stream starts a new run, so
-        # two runs of one Simulation decide alike.
-        if rng is not self._run_rng:
-            self._run_rng, self._tick, self._last = rng, 0, None
-            self.smoother.reset()
-            self.hold.reset()
-        else:
-            self._tick += 1
 
 
 def _keep_choice(last: Targets, robots: np.ndarray, centroids: np.ndarray) -> Targets:

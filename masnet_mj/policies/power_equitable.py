@@ -8,8 +8,9 @@ power cell's density-weighted centroid, a Lloyd step on centroidal power diagram
 the consensus's balance is measured against, not a networked algorithm: it is centralised
 (one dual ascent over all the sensors' readings), where consensus only talks to neighbours.
 
-The loop's H1 and H2 are measured on the ordinary Voronoi partition (nearest robot); the power
-cells' own workloads are :attr:`PowerEquitablePolicy.power_cells`.
+The robots serve their power cells (``Decision.served``), so the loop measures H1 and H2 on
+those cells, not on the ordinary Voronoi partition (nearest robot); the power cells are also
+:attr:`PowerEquitablePolicy.power_cells`.
 """
 
 from __future__ import annotations
@@ -61,16 +62,17 @@ class PowerEquitablePolicy(Policy):
         self.weights = np.zeros(self.n)
         self.power_cells: Partition | None = None
         self._step = INITIAL_STEP
-        self._run_rng: np.random.Generator | None = None
         self._sources: np.ndarray | None = None
         self._readings = np.zeros(len(self.sensors))
+        self.reset()
+
+    def reset(self) -> None:
+        """Start a run from zero weights (the ordinary Voronoi cells) and the first tick's
+        step, so that two runs of one Simulation decide alike."""
+        self._step, self._sources = INITIAL_STEP, None
+        self.weights = np.zeros(self.n)
 
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
-        if rng is not self._run_rng:
-            # Each run hands the policy a fresh random stream: start the run from zero weights
-            # (the ordinary Voronoi cells), so two runs of one Simulation decide alike.
-            self._run_rng, self._step, self._sources = rng, INITIAL_STEP, None
-            self.weights = np.zeros(self.n)
         balance = equalize_weights(
             self.sensors,
             # The sensors' own readings; an observation without them (built by hand) falls

@@ -1,10 +1,17 @@
-"""The policy registry: ``policy.algorithm`` names to :class:`Policy` classes."""
+"""The policy registry: ``policy.algorithm`` names to :class:`Policy` classes.
+
+Registering a class also tells the scenario layer the name and the class's traits
+(:mod:`masnet_mj.scenario.algorithms`), so that a scenario naming it validates, and its
+cross-key checks (the graph keys, the gas model) follow the class, without the scenario
+importing any policy.
+"""
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
 from masnet_mj.exceptions import PolicyError
+from masnet_mj.scenario.algorithms import AlgorithmTraits, register_algorithm
 
 if TYPE_CHECKING:
     from masnet_mj.policies.base import Policy
@@ -23,6 +30,7 @@ def register_policy(name: str, policy: type[Policy]) -> None:
     if known is not None and known is not policy:
         raise PolicyError(f"policy {name!r} is already registered ({known.__qualname__})")
     _POLICIES[name] = policy
+    register_algorithm(name, AlgorithmTraits(policy.uses_graph, policy.needs_plumes))
 
 
 def policy_names() -> tuple[str, ...]:

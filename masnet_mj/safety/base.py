@@ -20,22 +20,21 @@ class Reference(NamedTuple):
         velocities: Reference velocities dr/dt. Shape (n, 2) [m/s].
         failed: True when the filter could not solve and fell back to holding positions.
         solve_ms: Wall time of the filter for this tick [ms].
+        closest: The smallest centre distance of two robots at the positions this call was
+            given [m], where the filter measured every pair with
+            :func:`~masnet_mj.metrics.min_pair_distance`'s arithmetic (the loop then reuses
+            the float); None where it did not.
     """
 
     positions: np.ndarray
     velocities: np.ndarray
     failed: bool
     solve_ms: float
+    closest: float | None = None
 
 
 class ReferenceFilter(abc.ABC):
     """Base of the reference filters: one method to implement, two hooks."""
-
-    #: (positions, their smallest centre distance of two robots [m]) when the last
-    #: :meth:`filter` call measured every pair of these very positions with
-    #: :func:`~masnet_mj.metrics.min_pair_distance`'s arithmetic (the loop then reuses the
-    #: float); None when no filter does.
-    last_closest: tuple[np.ndarray, float] | None = None
 
     def reset(self) -> None:  # noqa: B027 - a hook, deliberately empty by default
         """Every robot takes part again (called at the start of every run)."""

@@ -339,8 +339,9 @@ class MinkSafety(ReferenceFilter):
         if self.fast_path and self._separable is not None:
             # alpha = approach_fraction(gains), kept while the gains stay the same.
             fast = self._separable.solve_gains(positions, targets, gains)
-            # ReferenceFilter.last_closest: what the closed form measured (SeparableStep.closest).
-            self.last_closest = self._separable.closest
+            # Reference.closest: what the closed form measured of these positions, if it did.
+            measured = self._separable.closest
+            closest = None if measured is None else measured[1]
             if fast is not None:
                 self.fast_solves += 1
                 return Reference(
@@ -348,19 +349,23 @@ class MinkSafety(ReferenceFilter):
                     velocities=fast,
                     failed=False,
                     solve_ms=_ms_since(started),
+                    closest=closest,
                 )
+        else:
+            closest = None
         self.qp_solves += 1
         try:
             v = self.scene.solve(positions, targets, self.approach_fraction(gains))
         except SOLVE_ERRORS:
-            return hold(positions, _ms_since(started))
+            return hold(positions, _ms_since(started))._replace(closest=closest)
         if not np.all(np.isfinite(v)):
-            return hold(positions, _ms_since(started))
+            return hold(positions, _ms_since(started))._replace(closest=closest)
         return Reference(
             positions=positions + v * self.dt,
             velocities=v,
             failed=False,
             solve_ms=_ms_since(started),
+            closest=closest,
         )
 
     def _solve_grouped(

@@ -11,8 +11,9 @@ the class being built (``"RobotConfig: robots.count: must be positive, got -3"``
 from Python, and the file path or ``--set`` when read by :func:`load_scenario`.
 
 Modules: :mod:`.arena` (arena and hull geometry), :mod:`.values` (one value's type, sign and
-range), :mod:`.checks` (checks across keys), :mod:`.config` (the dataclasses), :mod:`.loader`
-(TOML and ``--set``).
+range), :mod:`.checks` (checks across keys), :mod:`.algorithms` (the ``policy.algorithm`` names
+and traits, which the policies register: the scenario imports no policy), :mod:`.config` (the
+dataclasses), :mod:`.loader` (TOML and ``--set``).
 """
 
 from masnet_mj.scenario.arena import ARENA_SIZE, ROBOT_RADIUS, Vec2

@@ -15,7 +15,8 @@ import math
 from typing import TYPE_CHECKING, NoReturn
 
 from masnet_mj.exceptions import ScenarioError
-from masnet_mj.policies.registry import policy_class
+from masnet_mj.gas_stability import stability_number
+from masnet_mj.scenario.algorithms import algorithm_traits
 from masnet_mj.scenario.arena import ROBOT_RADIUS, hull_in_arena, hull_region, in_arena
 from masnet_mj.scenario.values import public_fields
 
@@ -218,7 +219,7 @@ def check_gas(s: Scenario) -> None:
     g = s.gas
     if g.model == "analytic":
         return
-    if policy_class(s.policy.algorithm).needs_plumes:
+    if algorithm_traits(s.policy.algorithm).needs_plumes:
         _fail(
             s,
             "policy.algorithm",
@@ -230,8 +231,7 @@ def check_gas(s: Scenario) -> None:
         _fail(s, "sensors.layout", f"must be 'grid' with gas.model = {g.model!r}", ("gas.model",))
     dt = 1.0 / s.control.rate
     h = s.arena_size / max(s.sensors.grid)
-    # masnet_mj.fields.gas_grid.stability_number, not imported: scenarios import no models.
-    number = 4.0 * g.diffusion * dt / h**2 + (abs(g.wind[0]) + abs(g.wind[1])) * dt / h
+    number = stability_number(g.diffusion, g.wind, dt, h)
     if number > 1.0:
         key = "gas.wind" if g.wind != (0.0, 0.0) else "gas.diffusion"
         _fail(
@@ -264,4 +264,4 @@ def _whole_multiple(ratio: float) -> bool:
 
 
 def _uses_ba_graph(p: PolicyConfig) -> bool:
-    return policy_class(p.algorithm).uses_graph and p.graph == "ba"
+    return algorithm_traits(p.algorithm).uses_graph and p.graph == "ba"
