@@ -33,7 +33,8 @@ class OutputError(MasnetError):
 
 
 class PolicyError(MasnetError):
-    """A policy name is unknown or already registered."""
+    """A policy name is unknown or already registered, or the class it names does not load
+    (``"package.module:ClassName"``, an installed plug-in's entry point)."""
 
 
 class FolderError(MasnetError):

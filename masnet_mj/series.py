@@ -55,7 +55,21 @@ class SeriesAccumulator:
                 self._write_block()
             else:
                 self._block = np.concatenate([self._block, np.zeros_like(self._block)])
-        row = self._block[self._in_block]
+        self._fill(self._block[self._in_block], state)
+        self._in_block += 1
+        self._rows += 1
+        self._table = None
+
+    def replace_last(self, state: TickState) -> None:
+        """Write the last row again from ``state`` (the same tick, decided otherwise)."""
+        # A block is written out only when the next row needs its room: the last row is in
+        # the current block whenever there is one.
+        assert self._in_block > 0
+        self._fill(self._block[self._in_block - 1], state)
+        self._table = None
+
+    @staticmethod
+    def _fill(row: np.ndarray, state: TickState) -> None:
         row[: len(SCALARS)] = (
             state.time,
             state.h1,
@@ -68,9 +82,6 @@ class SeriesAccumulator:
             state.reference.failed,
         )
         row[len(SCALARS) :] = state.partition.masses
-        self._in_block += 1
-        self._rows += 1
-        self._table = None
 
     def _write_block(self) -> None:
         assert self._file is not None

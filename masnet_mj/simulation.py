@@ -38,8 +38,9 @@ from masnet_mj.faults import (
 from masnet_mj.fields import FieldModel, JobMeter, make_field_model
 from masnet_mj.layout import sensor_positions, start_positions
 from masnet_mj.partition import Partition, PartitionTracker
-from masnet_mj.policies import Observation, make_policy
+from masnet_mj.policies import Observation, Policy, Targets, make_policy
 from masnet_mj.result import RunResult
+from masnet_mj.safety.base import Reference
 from masnet_mj.safety.factory import make_reference_filter
 from masnet_mj.scenario import Scenario
 from masnet_mj.series import SeriesAccumulator
@@ -91,9 +92,12 @@ class Simulation:
 
     Args:
         scenario: A validated scenario.
+        policy: A policy object to decide instead of the scenario's ``policy.algorithm``
+            (kept when :meth:`reset` changes the seed); None builds the scenario's.
     """
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, *, policy: Policy | None = None) -> None:
+        self._given_policy = policy
         self._episode: _Episode | None = None
         # Set by run() around its reset: the episode then listens for stop signals.
         self._stop: StopRequest | None = None
@@ -111,7 +115,7 @@ class Simulation:
         self.amplitudes = np.array(s.source_amplitudes())
         self.decays = np.array(s.source_decays())
         self.field_model = make_field_model(s, self.sensors)
-        self.policy = make_policy(s)
+        self.policy = self._given_policy if self._given_policy is not None else make_policy(s)
         self.world = World.build(
             self.start,
             np.array(s.sources.positions, dtype=float),
@@ -169,9 +173,16 @@ class Simulation:
         episode.wall += time.perf_counter() - started
         return state
 
-    def step(self) -> TickState:
+    def step(self, targets: Targets | None = None) -> TickState:
         """Act on the last tick's decision (PD force, the physics steps of one control
         period, the sources and the gas), then measure and decide the next tick.
+
+        Args:
+            targets: A decision for the last tick instead of the policy's (a learning
+                environment's action; shapes (n, 2) [m] and (n,)): the safety layer shapes it
+                into the reference acted on, and it replaces the policy's in the last row of
+                the series (modes, safety figures). Observers have seen the policy's decision
+                of that tick. None acts on the policy's.
 
         Raises:
             SimulationError: Before :meth:`reset`, or once the run is :attr:`done`.
@@ -179,9 +190,22 @@ class Simulation:
         episode = self._running("step()")
         started = time.perf_counter()
         with mujoco_messages.captured(episode.messages), _quiet():
+            if targets is not None:
+                self._redecide(episode, targets)
             state = self._advance(episode)
         episode.wall += time.perf_counter() - started
         return state
+
+    def _redecide(self, episode: _Episode, targets: Targets) -> None:
+        """The last tick decided by ``targets``: its reference, its row."""
+        state = episode.state
+        assert state is not None
+        reference = self.safety.filter(
+            state.positions, state.velocities, targets.positions, targets.gains
+        )
+        # The positions are the same: the closest pair, and every measurement, stand.
+        episode.state = state = dataclasses.replace(state, targets=targets, reference=reference)
+        episode.series.replace_last(state)
 
     def _advance(self, episode: _Episode) -> TickState:
         """:meth:`step`'s work, within the caller's message capture and numpy error state."""
@@ -354,7 +378,11 @@ class Simulation:
         if decision.served is not None:
             part, h1, h2 = self._served(decision.served, positions, readings, episode)
         targets = decision.targets
-        reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
+        if self.policy.placeholder:
+            # The decision comes with step(targets), which shapes it: no solve for this one.
+            reference = Reference(positions, np.zeros_like(positions), False, 0.0)
+        else:
+            reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
         min_pair_distance = self._closest(positions, faults, reference.closest)
         return TickState(
             tick=tick,

@@ -113,13 +113,21 @@ class VoronoiDiagram:
         size: Side of the square [m].
         memo: The run's memo of the generators' plain ridges, shared with the tick's other
             readers of the same points (the partition tracker); None: computed here.
+        plain: Read the neighbours off the plain diagram at any number of generators, not
+            only above ``PLAIN_DIAGRAM_ABOVE`` (the same pairs, the mirror where rounding
+            could tell them apart; the cells are the mirror's below the threshold).
 
     Raises:
         ValueError: If qhull fails (coincident generators).
     """
 
     def __init__(
-        self, points: np.ndarray, size: float = 1.0, *, memo: RidgeMemo | None = None
+        self,
+        points: np.ndarray,
+        size: float = 1.0,
+        *,
+        memo: RidgeMemo | None = None,
+        plain: bool = False,
     ) -> None:
         self._points = points = np.asarray(points, dtype=float)
         self.n, self.size, self._memo = len(points), size, memo
@@ -128,7 +136,7 @@ class VoronoiDiagram:
         if self.n < 2:  # one cell is the whole square; no diagram to build
             self._pairs = np.zeros((0, 2), dtype=np.intp)
             return
-        if self.n > PLAIN_DIAGRAM_ABOVE:
+        if plain or self.n > PLAIN_DIAGRAM_ABOVE:
             self._pairs = _clipped_neighbours(points, size, memo)
         if self._pairs is None:
             self._full = qhull_voronoi(_mirrored(points, size))
@@ -149,9 +157,11 @@ class VoronoiDiagram:
         if self.n < 2:
             return [_square(self.size)] if self.n else []
         if self._full is None:  # only the plain diagram was built
-            cells = _clipped_cells(self._points, self.size, self._memo)
-            if cells is not None:
-                return cells
+            # Below the threshold (plain=True) the cells stay the mirror's, to the bit.
+            if self.n > PLAIN_DIAGRAM_ABOVE:
+                cells = _clipped_cells(self._points, self.size, self._memo)
+                if cells is not None:
+                    return cells
             self._full = qhull_voronoi(_mirrored(self._points, self.size))
         return _cells(self._full, self.n, self.size)
 

@@ -62,6 +62,7 @@ THIRD_PARTY_MODULES = (
     "test_reference",
     "test_plots",
     "test_versions",
+    "test_envs",
 )
 
 

@@ -17,7 +17,7 @@ from typing import Any
 
 from masnet_mj import stopping, versions
 from masnet_mj.cli import compare, plot, reproduce, run, scenarios, sweep, video, view
-from masnet_mj.cli.common import EXIT_BAD_INPUT
+from masnet_mj.cli.common import EXIT_BAD_INPUT, search_working_directory
 from masnet_mj.exceptions import MasnetError
 
 #: The subcommands, each a module with ``add_parser(subparsers)`` and ``main(args) -> int``.
@@ -62,8 +62,13 @@ class _PrintVersions(argparse.Action):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the console script; returns the exit status."""
+    """Entry point of the console script; returns the exit status.
+
+    The current directory joins the module search path (:func:`search_working_directory`),
+    so that a scenario can name a policy in a module beside it.
+    """
     args = parser().parse_args(argv)
+    search_working_directory()
     try:
         with stopping.raising():
             return COMMANDS[args.command].main(args)

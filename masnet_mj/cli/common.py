@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import os
 import signal
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -15,6 +17,24 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130
+
+
+def search_working_directory() -> None:
+    """Let ``policy.algorithm = "module:Class"`` name a module in the current directory.
+
+    ``python -m masnet_mj`` has that directory on ``sys.path`` already (first); the
+    ``masnet-mj`` console script has its own ``bin/`` directory instead, so the command adds it
+    here, last: a file there never shadows an installed package. ``python -P`` (or
+    ``PYTHONSAFEPATH``) asks for no such directory, and gets none.
+    """
+    if sys.flags.safe_path:
+        return
+    try:
+        here = os.getcwd()
+    except OSError:  # the directory was removed under us: nothing to import from
+        return
+    if here not in sys.path and "" not in sys.path:
+        sys.path.append(here)
 
 
 def add_scenario_options(p: argparse.ArgumentParser) -> None:

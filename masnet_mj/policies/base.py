@@ -91,10 +91,14 @@ class Policy(abc.ABC):
             (it assumes the density known), so that it cannot follow an evolving gas
             (``gas.model = "neutralization"``); the scenario rejects that pairing.
         eternal_links: The eternal links between robots, if any. Shape (e, 2) int.
+        placeholder: Whether the policy's targets only stand in for a decision made outside
+            (a learning environment's action, ``Simulation.step(targets)``): the safety layer
+            then shapes only that decision, and a tick acted on without one holds still.
     """
 
     uses_graph: ClassVar[bool] = False
     needs_plumes: ClassVar[bool] = False
+    placeholder: ClassVar[bool] = False
 
     def __init__(self, scenario: Scenario) -> None:
         self.eternal_links: np.ndarray = NO_LINKS

@@ -3,7 +3,8 @@
 Registering a class also tells the scenario layer the name and the class's traits
 (:mod:`masnet_mj.scenario.algorithms`), so that a scenario naming it validates, and its
 cross-key checks (the graph keys, the gas model) follow the class, without the scenario
-importing any policy.
+importing any policy. A name not registered (``"package.module:ClassName"``, an installed
+plug-in's) is registered on first use by :mod:`masnet_mj.policies.plugins`.
 """
 
 from __future__ import annotations
@@ -11,7 +12,12 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from masnet_mj.exceptions import PolicyError
-from masnet_mj.scenario.algorithms import AlgorithmTraits, register_algorithm
+from masnet_mj.scenario.algorithms import (
+    AlgorithmTraits,
+    register_algorithm,
+    resolve_algorithm,
+    unknown_algorithm,
+)
 
 if TYPE_CHECKING:
     from masnet_mj.policies.base import Policy
@@ -39,15 +45,19 @@ def policy_names() -> tuple[str, ...]:
 
 
 def policy_class(name: str) -> type[Policy]:
-    """The class registered under ``name``.
+    """The class registered under ``name``, registering a ``"package.module:ClassName"`` or an
+    installed plug-in's name first (:func:`~masnet_mj.policies.plugins.load_policy`).
 
     Raises:
-        PolicyError: ``unknown value 'name'. Available: cvt, consensus, ...``
+        PolicyError: ``unknown value 'name'. Available: cvt, consensus, ...``, or why the
+            class does not load.
     """
+    if name not in _POLICIES:
+        resolve_algorithm(name)
     try:
         return _POLICIES[name]
-    except KeyError:
-        raise PolicyError(f"unknown value {name!r}. Available: {', '.join(_POLICIES)}") from None
+    except KeyError:  # a name given traits without a class (register_algorithm alone)
+        raise unknown_algorithm(name) from None
 
 
 def make_policy(scenario: Scenario) -> Policy:

@@ -162,7 +162,9 @@ class PolicyConfig:
     CVT baseline of the paper's reference [18] (``cvt-exact``).
 
     ``algorithm`` is any name in the policy registry
-    (:func:`~masnet_mj.policies.registry.register_policy`), so it is a ``str``, not a ``Literal``.
+    (:func:`~masnet_mj.policies.registry.register_policy`), an installed plug-in's name, or a
+    ``"package.module:ClassName"`` (:mod:`masnet_mj.policies.plugins`), so it is a ``str``, not a
+    ``Literal``.
     """
 
     SECTION: ClassVar[str] = "policy"

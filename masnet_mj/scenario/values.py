@@ -23,8 +23,8 @@ import types
 import typing
 from typing import Any, Literal, NoReturn, Union
 
-from masnet_mj.exceptions import ScenarioError
-from masnet_mj.scenario.algorithms import algorithm_names
+from masnet_mj.exceptions import PolicyError, ScenarioError
+from masnet_mj.scenario.algorithms import resolve_algorithm
 
 #: Longest scenario name: it names a folder, and file systems allow 255 bytes.
 MAX_NAME_LENGTH = 100
@@ -51,8 +51,9 @@ def meta(
         unit: Numbers must be <= 1.
         in_arena: Each point (x, y) must lie in the arena [0, arena.size]^2; checked across
             sections, by :func:`~masnet_mj.scenario.checks.check_in_arena`, once the arena is known.
-        policy: The string must name a registered policy
-            (:func:`~masnet_mj.scenario.algorithms.algorithm_names`).
+        policy: The string must name a registered policy, or one the policies' loader can
+            register (``"package.module:ClassName"``, an installed plug-in's name):
+            :func:`~masnet_mj.scenario.algorithms.resolve_algorithm`.
         plain_name: The string must be a plain file name (it names the output folder).
         empty_ok: A list may be empty (``faults``).
         doc: Meaning and unit, for readers of the schema.
@@ -189,8 +190,12 @@ def _coerce_str(value: Any, meta: Any, source: str, key: str) -> str:
             f"at most {MAX_NAME_LENGTH} characters), got {_shown(value)}",
         )
     if meta.get("policy"):
-        # The registry's names, in the words of any other choice (and of PolicyError).
-        _coerce_choice(value, algorithm_names(), source, key)
+        # An unknown name fails in the words of any other choice; a "module:Class" that does
+        # not load, with the loader's one-line reason.
+        try:
+            resolve_algorithm(value)
+        except PolicyError as exc:
+            _fail(source, key, str(exc))
     return value
 
 

@@ -1,0 +1,171 @@
+"""The MAS-net driven by actions, one control tick per step: what both environments share.
+
+An action is every robot's target; it replaces the policy's decision of the tick
+(``Simulation.step(targets)``), so it goes through the same safety layer (mink, unless the
+scenario or the ``safety=False`` option turns it off) and the same PD law as Algorithms 1-2.
+The simulation's own policy only holds every robot where it is, a placeholder that the
+action replaces before anything acts on it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+from scipy.spatial import Delaunay, QhullError
+
+from masnet_mj import graph
+from masnet_mj.envs.observations import ObservationShape, Observer
+from masnet_mj.policies import Decision, Observation, Policy, Targets
+from masnet_mj.scenario import Scenario, load_scenario, resolve_scenario
+from masnet_mj.simulation import Simulation
+from masnet_mj.tick import TickState
+
+NO_PAIRS = np.zeros((0, 2), dtype=np.intp)
+
+
+class _Hold(Policy):
+    """Every robot's target is where it is: the placeholder an action replaces."""
+
+    placeholder = True
+
+    def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
+        n = len(observation.positions)
+        return Decision(
+            Targets(
+                positions=observation.positions,
+                gains=np.ones(n),
+                modes=np.zeros(n, dtype=int),
+                leaders=np.arange(n),
+            )
+        )
+
+
+def load(
+    scenario: str | Path | Scenario,
+    overrides: Sequence[str] = (),
+    duration: float | None = None,
+    safety: bool = True,
+) -> Scenario:
+    """The scenario an environment runs: a shipped name, a TOML path or a Scenario.
+
+    Args:
+        scenario: ``"paper-static-cvt"``, a path, or a loaded Scenario.
+        overrides: ``--set`` style overrides (``"robots.count=8"``).
+        duration: Episode length [s]; None keeps the scenario's.
+        safety: False turns the safety layer off (``safety.mode = "none"``).
+    """
+    extra = [] if safety else ["safety.mode=none"]
+    if isinstance(scenario, Scenario):
+        if not overrides and duration is None and safety:
+            return scenario
+        scenario = scenario.path
+    return load_scenario(resolve_scenario(str(scenario)), [*overrides, *extra], duration=duration)
+
+
+class StepResult(NamedTuple):
+    """One environment step's outcome, for the whole team."""
+
+    observation: dict[str, np.ndarray]
+    reward: float
+    terminated: bool
+    truncated: bool
+    info: dict[str, Any]
+
+
+class Core:
+    """A Simulation stepped by actions, with the robots' observations and the reward.
+
+    Reward: the decrease of the team's H1 over the step, as a fraction of H1 at the episode's
+    start, so that an episode's return is the share of the initial uncertainty removed; with
+    ``h2_weight`` w > 0, minus w times the increase of H2 over H2 at the start. A start with H1
+    (or H2) zero uses 1 instead (nothing to remove).
+
+    An episode is truncated at the scenario's duration and terminated if the run diverges.
+    """
+
+    def __init__(self, scenario: Scenario, shape: ObservationShape, h2_weight: float = 0.0) -> None:
+        self.scenario = scenario
+        self.shape = shape
+        self.h2_weight = h2_weight
+        self.sim = Simulation(scenario, policy=_Hold(scenario))
+        self.n = scenario.robots.count
+        self.size = scenario.arena_size
+        self._build_links()
+        self.observer = Observer(self.sim.sensors, self.size, shape)
+        self.state: TickState | None = None
+        self._h1_scale = self._h2_scale = 1.0
+
+    def _build_links(self) -> None:
+        p = self.sim.scenario.policy
+        seed = self.sim.scenario.resolved_seed(p.graph_seed)
+        # The eternal links of the MAS-net, held for the whole task whatever decides.
+        self.eternal = graph.eternal_links(self.n, p.graph, p.ba_edges, seed)
+
+    def reset(self, seed: int | None) -> dict[str, np.ndarray]:
+        """A new episode (the scenario with master seed ``seed``, or its own); tick 0 seen."""
+        before = self.sim.scenario.seed
+        state = self.sim.reset(seed)
+        if self.sim.scenario.seed != before:  # rebuilt: new sensors, links may follow
+            self._build_links()
+            self.observer = Observer(self.sim.sensors, self.size, self.shape)
+        self.state = state
+        self._h1_scale = state.h1 if state.h1 > 0 else 1.0
+        self._h2_scale = state.h2 if state.h2 > 0 else 1.0
+        return self.observe(state)
+
+    def observe(self, state: TickState) -> dict[str, np.ndarray]:
+        """Every robot's observation of ``state`` (:mod:`masnet_mj.envs.observations`)."""
+        links = np.concatenate([self.eternal, state.temporary_links, self._voronoi(state)])
+        return self.observer.observe(
+            state.positions, state.velocities, state.partition.masses, state.readings, links
+        )
+
+    def _voronoi(self, state: TickState) -> np.ndarray:
+        """The robots' Voronoi neighbours, of the unbounded diagram: its Delaunay edges (a
+        pair whose ridge lies wholly outside the arena is kept, unlike the temporary links of
+        the consensus policy: an observation, not Algorithm 2). Shape (p, 2) int."""
+        if self.n < 3:
+            return np.array([[0, 1]], dtype=np.intp) if self.n == 2 else NO_PAIRS
+        try:
+            triangulation = Delaunay(state.positions)
+        except (QhullError, ValueError):  # collinear or coincident robots
+            return NO_PAIRS
+        starts, ends = triangulation.vertex_neighbor_vertices
+        first = np.repeat(np.arange(self.n), np.diff(starts))
+        return np.stack([first, ends], axis=1)
+
+    def step(self, targets: np.ndarray) -> StepResult:
+        """One control tick with every robot driving to ``targets``, shape (n, 2) [m]."""
+        assert self.state is not None
+        before = self.state
+        positions = np.clip(np.asarray(targets, dtype=float).reshape(self.n, 2), 0.0, self.size)
+        decision = Targets(
+            positions=positions,
+            gains=np.ones(self.n),
+            modes=np.zeros(self.n, dtype=int),
+            leaders=np.arange(self.n),
+        )
+        state = self.sim.step(decision)
+        self.state = state
+        reward = (before.h1 - state.h1) / self._h1_scale
+        if self.h2_weight > 0:
+            reward -= self.h2_weight * (state.h2 - before.h2) / self._h2_scale
+        status = self.sim.result().status if self.sim.done else "running"
+        terminated = status == "diverged"
+        truncated = self.sim.done and not terminated
+        info: dict[str, Any] = {"tick": state.tick, "time": state.time, "status": status}
+        info.update(h1=state.h1, h2=state.h2)
+        return StepResult(self.observe(state), float(reward), terminated, truncated, info)
+
+    def working(self) -> np.ndarray:
+        """Which robots take part now (faults: failed or not yet joined robots do not)."""
+        assert self.state is not None
+        if self.state.working is None:
+            return np.ones(self.n, dtype=bool)
+        return self.state.working
+
+
+__all__ = ["Core", "StepResult", "load"]
