@@ -17,8 +17,8 @@ import os
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import Delaunay, QhullError
 
+from masnet_mj.envs.core import eternal_links
 from masnet_mj.envs.observations import ObservationShape, Observer
 from masnet_mj.layout import sensor_positions
 from masnet_mj.policies import Decision, Observation, Policy, Targets
@@ -41,15 +41,6 @@ def features(observation: dict[str, np.ndarray]) -> np.ndarray:
     return np.hstack([normalised, neighbours, np.ones((len(maps), 1))])
 
 
-def delaunay_links(positions: np.ndarray) -> np.ndarray:
-    """The robots' Delaunay edges (their unbounded Voronoi neighbours). Shape (p, 2) int."""
-    try:
-        starts, ends = Delaunay(positions).vertex_neighbor_vertices
-    except (QhullError, ValueError):
-        return np.zeros((0, 2), dtype=np.intp)
-    return np.stack([np.repeat(np.arange(len(positions)), np.diff(starts)), ends], axis=1)
-
-
 class LearnedCVT(Policy):
     """Every robot steps by the fitted linear model of its own observation."""
 
@@ -58,17 +49,18 @@ class LearnedCVT(Policy):
         self.size = scenario.arena_size
         shape = ObservationShape(NEIGHBOURS, MAP_CELLS, map_side=self.size / 4)
         self.observer = Observer(sensor_positions(scenario), self.size, shape)
+        # The links the environment's observations hold: the eternal ones, and every tick
+        # the robots whose cells border (the observer's, from the partition).
+        self.eternal = eternal_links(scenario)
         self.weights = np.load(WEIGHTS)["weights"]  # shape (f, 2)
 
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
         p = observation.positions
         assert observation.readings is not None  # the loop hands every tick's readings on
+        part = observation.partition
+        links = np.concatenate([self.eternal, self.observer.bordering(p, part.assignment)])
         seen = self.observer.observe(
-            p,
-            observation.velocities,
-            observation.partition.masses,
-            observation.readings,
-            delaunay_links(p),
+            p, observation.velocities, part.masses, observation.readings, links
         )
         targets = np.clip(p + features(seen) @ self.weights, 0.0, self.size)
         n = len(p)

@@ -204,7 +204,7 @@ class Simulation:
             state.positions, state.velocities, targets.positions, targets.gains
         )
         # The positions are the same: the closest pair, and every measurement, stand.
-        episode.state = state = dataclasses.replace(state, targets=targets, reference=reference)
+        episode.state = state = state.with_decision(targets, reference)
         episode.series.replace_last(state)
 
     def _advance(self, episode: _Episode) -> TickState:

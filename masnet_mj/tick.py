@@ -220,6 +220,13 @@ class TickState:
         except ValueError:
             return None
 
+    def with_decision(self, targets: Targets, reference: Reference) -> TickState:
+        """The same tick decided otherwise: these targets and reference, every measurement
+        kept (``dataclasses.replace`` would do it, at several times the cost)."""
+        state = object.__new__(TickState)
+        state.__dict__.update(self.__dict__, targets=targets, reference=reference)
+        return state
+
     @property
     def encroaching(self) -> int:
         """Robots encroaching on a busier neighbour this tick."""

@@ -173,3 +173,23 @@ def test_the_documented_example_runs_as_a_saved_file(tmp_path):
     )
     h1, status = out.stdout.split()
     assert float(h1) > 0 and status in ("running", "complete")
+
+
+@pytest.mark.parametrize("grid", [(100, 100), (40, 250)])
+def test_local_maps_on_a_grid_equal_the_kd_tree_reference(grid):
+    from scipy.spatial import cKDTree
+
+    from masnet_mj.envs.observations import ObservationShape, Observer
+    from masnet_mj.placement import grid_sensors
+
+    sensors = grid_sensors(*grid, size=1.0)
+    rng = np.random.default_rng(7)
+    readings = rng.uniform(0, 1, len(sensors))
+    robots = rng.uniform(0, 1, (30, 2))
+    fast = Observer(sensors, 1.0, ObservationShape(map_cells=9, map_side=0.3))
+    assert fast._grid is not None  # the grid path
+    reference = Observer(sensors, 1.0, ObservationShape(map_cells=9, map_side=0.3))
+    reference._grid, reference._tree = None, cKDTree(sensors)  # the KD-tree path
+    np.testing.assert_array_equal(
+        fast.local_maps(robots, readings), reference.local_maps(robots, readings)
+    )

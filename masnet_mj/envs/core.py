@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-from scipy.spatial import Delaunay, QhullError
 
 from masnet_mj import graph
 from masnet_mj.envs.observations import ObservationShape, Observer
@@ -22,8 +21,6 @@ from masnet_mj.policies import Decision, Observation, Policy, Targets
 from masnet_mj.scenario import Scenario, load_scenario, resolve_scenario
 from masnet_mj.simulation import Simulation
 from masnet_mj.tick import TickState
-
-NO_PAIRS = np.zeros((0, 2), dtype=np.intp)
 
 
 class _Hold(Policy):
@@ -65,6 +62,14 @@ def load(
     return load_scenario(resolve_scenario(str(scenario)), [*overrides, *extra], duration=duration)
 
 
+def eternal_links(scenario: Scenario) -> np.ndarray:
+    """The MAS-net's eternal links, held for the whole task whatever decides: the scenario's
+    ``policy.graph`` (BA by default). Shape (e, 2) int."""
+    p = scenario.policy
+    seed = scenario.resolved_seed(p.graph_seed)
+    return graph.eternal_links(scenario.robots.count, p.graph, p.ba_edges, seed)
+
+
 class StepResult(NamedTuple):
     """One environment step's outcome, for the whole team."""
 
@@ -99,10 +104,7 @@ class Core:
         self._h1_scale = self._h2_scale = 1.0
 
     def _build_links(self) -> None:
-        p = self.sim.scenario.policy
-        seed = self.sim.scenario.resolved_seed(p.graph_seed)
-        # The eternal links of the MAS-net, held for the whole task whatever decides.
-        self.eternal = graph.eternal_links(self.n, p.graph, p.ba_edges, seed)
+        self.eternal = eternal_links(self.sim.scenario)
 
     def reset(self, seed: int | None) -> dict[str, np.ndarray]:
         """A new episode (the scenario with master seed ``seed``, or its own); tick 0 seen."""
@@ -118,24 +120,11 @@ class Core:
 
     def observe(self, state: TickState) -> dict[str, np.ndarray]:
         """Every robot's observation of ``state`` (:mod:`masnet_mj.envs.observations`)."""
-        links = np.concatenate([self.eternal, state.temporary_links, self._voronoi(state)])
+        bordering = self.observer.bordering(state.positions, state.partition.assignment)
+        links = np.concatenate([self.eternal, bordering])
         return self.observer.observe(
             state.positions, state.velocities, state.partition.masses, state.readings, links
         )
-
-    def _voronoi(self, state: TickState) -> np.ndarray:
-        """The robots' Voronoi neighbours, of the unbounded diagram: its Delaunay edges (a
-        pair whose ridge lies wholly outside the arena is kept, unlike the temporary links of
-        the consensus policy: an observation, not Algorithm 2). Shape (p, 2) int."""
-        if self.n < 3:
-            return np.array([[0, 1]], dtype=np.intp) if self.n == 2 else NO_PAIRS
-        try:
-            triangulation = Delaunay(state.positions)
-        except (QhullError, ValueError):  # collinear or coincident robots
-            return NO_PAIRS
-        starts, ends = triangulation.vertex_neighbor_vertices
-        first = np.repeat(np.arange(self.n), np.diff(starts))
-        return np.stack([first, ends], axis=1)
 
     def step(self, targets: np.ndarray) -> StepResult:
         """One control tick with every robot driving to ``targets``, shape (n, 2) [m]."""
@@ -168,4 +157,4 @@ class Core:
         return self.state.working
 
 
-__all__ = ["Core", "StepResult", "load"]
+__all__ = ["Core", "StepResult", "eternal_links", "load"]

@@ -20,8 +20,11 @@ component             shape           meaning, units, bounds
                                       at the lowest y; 0 outside the arena; >= 0 [density]
 ====================  ==============  ==========================================================
 
-A robot's neighbours are its Voronoi neighbours (temporary links) and its eternal links,
-those within ``comm_radius`` of it, at most ``k`` of them (the nearest). The local map is
+A robot's neighbours are its eternal links and the robots whose cells border its own, those
+within ``comm_radius`` of it, at most ``k`` of them (the nearest). The cells' borders are the
+sensors' (:meth:`Observer.bordering`): on a sensor grid, two cells border where sensors of
+the two lie side by side (the discrete partition's neighbours, which the network itself can
+know); with randomly placed sensors, the robots' Delaunay edges. The local map is
 CoverageControl's idea (a robot's own window on the sensed density) on masnet-mj's sensors: a
 robot reads what its nearby sensors report, nothing of the density's formula.
 """
@@ -31,7 +34,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial import cKDTree
+from scipy.spatial import Delaunay, QhullError, cKDTree
 
 from masnet_mj.partition.raster import SensorGrid
 
@@ -86,25 +89,53 @@ class Observer:
         # The map's sample points about the origin: K x K cell centres, row 0 lowest y.
         k, side = shape.map_cells, shape.map_side
         offsets = (np.arange(k) + 0.5) / k * side - side / 2
+        self._axis = offsets  # (K,): the same along x and y
         ox, oy = np.meshgrid(offsets, offsets)  # rows follow y, columns x
         self._offsets = np.stack([ox.ravel(), oy.ravel()], axis=1)  # (K*K, 2)
 
     def local_maps(self, positions: np.ndarray, readings: np.ndarray) -> np.ndarray:
         """The local maps of every robot. Shape (n, K, K) [density]."""
         k = self.shape.map_cells
-        points = positions[:, None, :] + self._offsets[None, :, :]  # (n, K*K, 2)
-        flat = points.reshape(-1, 2)
         if self._grid is not None:
-            column = _nearest_index(self._grid.xs, flat[:, 0])
-            row = _nearest_index(self._grid.ys, flat[:, 1])
-            nearest = row * len(self._grid.xs) + column
-        else:
-            assert self._tree is not None
-            _, nearest = self._tree.query(flat)
-        values = readings[nearest]
-        outside = np.any((flat < 0.0) | (flat > self.size), axis=1)
-        values = np.where(outside, 0.0, values)  # no sensor reports from beyond the walls
+            # The map's points form a K x K grid of their own: the nearest column of each of
+            # its K x values and the nearest row of each of its K y values say it all.
+            xs = positions[:, 0:1] + self._axis  # (n, K)
+            ys = positions[:, 1:2] + self._axis
+            columns = _nearest_index(self._grid.xs, xs)
+            rows = _nearest_index(self._grid.ys, ys)
+            nearest = rows[:, :, None] * len(self._grid.xs) + columns[:, None, :]
+            values = readings[nearest]  # (n, K rows (y), K columns (x))
+            inside_x = (xs >= 0.0) & (xs <= self.size)
+            inside_y = (ys >= 0.0) & (ys <= self.size)
+            # No sensor reports from beyond the walls.
+            return np.where(inside_y[:, :, None] & inside_x[:, None, :], values, 0.0)
+        assert self._tree is not None
+        points = (positions[:, None, :] + self._offsets[None, :, :]).reshape(-1, 2)
+        _, nearest = self._tree.query(points)
+        outside = np.any((points < 0.0) | (points > self.size), axis=1)
+        values = np.where(outside, 0.0, readings[nearest])
         return values.reshape(len(positions), k, k)
+
+    def bordering(self, positions: np.ndarray, assignment: np.ndarray) -> np.ndarray:
+        """Robot pairs whose cells border each other. Shape (p, 2) int, each pair once or more.
+
+        Args:
+            positions: Shape (n, 2) [m]; read only without a sensor grid (Delaunay edges).
+            assignment: Each sensor's robot. Shape (m,) int.
+        """
+        if self._grid is None:
+            return delaunay_edges(positions)
+        cells = assignment.reshape(len(self._grid.ys), len(self._grid.xs))
+        left, right = cells[:, :-1], cells[:, 1:]  # sensors side by side
+        below, above = cells[:-1], cells[1:]  # one above the other
+        across = left != right
+        up = below != above
+        # Only the few sensors on a border are gathered: the masks are the one full pass.
+        a = np.concatenate([left[across], below[up]])
+        b = np.concatenate([right[across], above[up]])
+        n = max(len(positions), 1)
+        keys = np.unique(np.minimum(a, b) * n + np.maximum(a, b))
+        return np.stack([keys // n, keys % n], axis=1)
 
     def neighbour_slots(self, positions: np.ndarray, links: np.ndarray) -> np.ndarray:
         """Each robot's neighbours within the radius, nearest first, -1 in an empty slot.
@@ -186,6 +217,18 @@ class Observer:
             "neighbour_workloads": np.where(mask, workloads[safe], 0.0).astype(np.float32),
             "local_map": self.local_maps(positions, readings).astype(np.float32),
         }
+
+
+def delaunay_edges(positions: np.ndarray) -> np.ndarray:
+    """The points' Delaunay edges (their unbounded Voronoi neighbours). Shape (p, 2) int."""
+    n = len(positions)
+    if n < 3:
+        return np.array([[0, 1]], dtype=np.intp) if n == 2 else np.zeros((0, 2), dtype=np.intp)
+    try:
+        starts, ends = Delaunay(positions).vertex_neighbor_vertices
+    except (QhullError, ValueError):  # collinear or coincident points
+        return np.zeros((0, 2), dtype=np.intp)
+    return np.stack([np.repeat(np.arange(n), np.diff(starts)), ends], axis=1)
 
 
 def _nearest_index(coordinates: np.ndarray, values: np.ndarray) -> np.ndarray:
