@@ -70,6 +70,46 @@ def eternal_links(scenario: Scenario) -> np.ndarray:
     return graph.eternal_links(scenario.robots.count, p.graph, p.ba_edges, seed)
 
 
+def make_core(
+    scenario: str | Path | Scenario = "paper-static-cvt",
+    *,
+    overrides: Sequence[str] = (),
+    duration: float | None = None,
+    safety: bool = True,
+    h2_weight: float = 0.0,
+    neighbours: int = 6,
+    map_cells: int = 8,
+    map_side: float | None = None,
+    comm_radius: float | None = None,
+) -> Core:
+    """The environments' options, in one place (both environments take them as keywords).
+
+    Args:
+        scenario: A shipped scenario's name, a TOML path, or a Scenario.
+        overrides: ``--set`` style overrides (``["robots.count=8"]``).
+        duration: Episode length [s] (truncation); None keeps the scenario's.
+        safety: False turns the safety layer off: actions reach the PD law as they are.
+        h2_weight: Weight of the H2 term of the reward (0: H1 only).
+        neighbours: Neighbour slots per robot in the observation.
+        map_cells: Side K of each robot's K x K local map.
+        map_side: Side of the local map [m]; None: a quarter of the arena.
+        comm_radius: Farthest neighbour a robot hears [m]; None: any.
+    """
+    loaded = load(scenario, overrides, duration, safety)
+    shape = ObservationShape(
+        neighbours=neighbours,
+        map_cells=map_cells,
+        map_side=loaded.arena_size / 4 if map_side is None else map_side,
+        comm_radius=float("inf") if comm_radius is None else comm_radius,
+    )
+    return Core(loaded, shape, h2_weight)
+
+
+def check_render_mode(render_mode: str | None) -> None:
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+
+
 class StepResult(NamedTuple):
     """One environment step's outcome, for the whole team."""
 
@@ -157,4 +197,4 @@ class Core:
         return self.state.working
 
 
-__all__ = ["Core", "StepResult", "eternal_links", "load"]
+__all__ = ["Core", "StepResult", "check_render_mode", "eternal_links", "load", "make_core"]

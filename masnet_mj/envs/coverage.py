@@ -15,7 +15,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from masnet_mj.envs.core import Core, load
+from masnet_mj.envs.core import check_render_mode, make_core
 from masnet_mj.envs.observations import ObservationShape
 from masnet_mj.envs.render import Renderer
 from masnet_mj.scenario import Scenario
@@ -42,16 +42,11 @@ class CoverageEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
 
     Args:
         scenario: A shipped scenario's name, a TOML path, or a Scenario.
-        overrides: ``--set`` style overrides (``["robots.count=8"]``).
-        duration: Episode length [s] (truncation); None keeps the scenario's.
-        safety: False turns the safety layer off: actions reach the PD law as they are.
-        h2_weight: Weight of the H2 term of the reward (0: H1 only).
-        neighbours: Neighbour slots per robot in the observation.
-        map_cells: Side K of each robot's K x K local map.
-        map_side: Side of the local map [m]; None: a quarter of the arena.
-        comm_radius: Farthest neighbour a robot hears [m]; None: any.
         render_mode: None or ``"rgb_array"`` (MuJoCo's top-down frame, the cells drawn over).
         render_size: Side of a rendered frame [pixels].
+        options: :func:`~masnet_mj.envs.core.make_core`'s: ``overrides``, ``duration``,
+            ``safety``, ``h2_weight``, ``neighbours``, ``map_cells``, ``map_side``,
+            ``comm_radius``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012 - gymnasium's
@@ -60,32 +55,17 @@ class CoverageEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         self,
         scenario: str | Path | Scenario = "paper-static-cvt",
         *,
-        overrides: tuple[str, ...] | list[str] = (),
-        duration: float | None = None,
-        safety: bool = True,
-        h2_weight: float = 0.0,
-        neighbours: int = 6,
-        map_cells: int = 8,
-        map_side: float | None = None,
-        comm_radius: float | None = None,
         render_mode: str | None = None,
         render_size: int = 240,
+        **options: Any,
     ) -> None:
-        loaded = load(scenario, overrides, duration, safety)
-        size = loaded.arena_size
-        shape = ObservationShape(
-            neighbours=neighbours,
-            map_cells=map_cells,
-            map_side=size / 4 if map_side is None else map_side,
-            comm_radius=float("inf") if comm_radius is None else comm_radius,
-        )
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.core = Core(loaded, shape, h2_weight)
+        check_render_mode(render_mode)
+        self.core = make_core(scenario, **options)
         self.render_mode = render_mode
         self._renderer = Renderer(self.core, render_size) if render_mode else None
-        n = loaded.robots.count
-        self.observation_space = spaces.Dict(observation_spaces(n, size, shape))  # type: ignore[assignment]
+        n, size = self.core.n, self.core.size
+        spaces_of = observation_spaces(n, size, self.core.shape)
+        self.observation_space = spaces.Dict(spaces_of)  # type: ignore[assignment]
         self.action_space = spaces.Box(0.0, size, (n, 2), np.float32)
         self._first = True
 

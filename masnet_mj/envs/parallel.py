@@ -18,9 +18,8 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from masnet_mj.envs.core import Core, load
+from masnet_mj.envs.core import check_render_mode, make_core
 from masnet_mj.envs.coverage import observation_spaces
-from masnet_mj.envs.observations import ObservationShape
 from masnet_mj.envs.render import Renderer
 from masnet_mj.scenario import Scenario
 
@@ -38,27 +37,14 @@ class MasnetParallelEnv(ParallelEnv[str, dict[str, np.ndarray], np.ndarray]):
         self,
         scenario: str | Path | Scenario = "paper-static-cvt",
         *,
-        overrides: tuple[str, ...] | list[str] = (),
-        duration: float | None = None,
-        safety: bool = True,
-        h2_weight: float = 0.0,
-        neighbours: int = 6,
-        map_cells: int = 8,
-        map_side: float | None = None,
-        comm_radius: float | None = None,
         render_mode: str | None = None,
         render_size: int = 240,
+        **options: Any,
     ) -> None:
-        loaded = load(scenario, overrides, duration, safety)
-        self.size = size = loaded.arena_size
-        self.shape = ObservationShape(
-            neighbours=neighbours,
-            map_cells=map_cells,
-            map_side=size / 4 if map_side is None else map_side,
-            comm_radius=float("inf") if comm_radius is None else comm_radius,
-        )
-        self.core = Core(loaded, self.shape, h2_weight)
-        self.possible_agents = [f"robot_{i}" for i in range(loaded.robots.count)]
+        check_render_mode(render_mode)
+        self.core = make_core(scenario, **options)
+        self.size, self.shape = self.core.size, self.core.shape
+        self.possible_agents = [f"robot_{i}" for i in range(self.core.n)]
         self.agents: list[str] = []
         self.render_mode = render_mode
         self._renderer = Renderer(self.core, render_size) if render_mode else None
