@@ -135,3 +135,23 @@ def test_min_pair_distance_reused_from_the_safety_layer_is_the_metric(scenario_d
 
     sim.run(observers=[check])
     assert sum(reused) > 0.9 * len(reused)  # nearly every tick took it from the layer
+
+
+def test_the_closest_pair_handed_on_is_never_an_earlier_calls(scenario_dir):
+    # The closed form measures the closest pair only when it gets as far as its pair test: a
+    # call that gives up before (a step it cannot trust) must not hand on the last call's.
+    import numpy as np
+
+    from masnet_mj.scenario import load_scenario
+    from masnet_mj.simulation import Simulation
+
+    sim = Simulation(load_scenario(scenario_dir / "paper-static-cvt.toml", duration=0.1))
+    state = sim.reset()
+    gains = np.ones(len(state.positions))
+    measured = sim.safety.filter(state.positions, state.velocities, state.positions, gains)
+    assert measured.closest is not None
+    moved = state.positions + 0.001
+    untrusted = state.partition.centroids.copy()
+    untrusted[0] = np.nan
+    reference = sim.safety.filter(moved, state.velocities, untrusted, gains)
+    assert reference.closest is None

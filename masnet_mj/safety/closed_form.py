@@ -216,6 +216,9 @@ class SeparableStep:
         steps() and binding() in fewer numpy calls (each costs more in overhead than in
         arithmetic here), with whole-array tests that are sufficient conditions; where one
         fails, steps() and binding() decide."""
+        # What this call measures of these positions, if it gets that far: never a value
+        # of an earlier call's positions (Reference.closest hands it on as theirs).
+        self.closest = None
         step = task_gain * (targets - positions - self.site_offset)
         scaled = self.configuration_gain * positions
         # (ufunc reduces over every axis: what ndarray.min, .max, .sum and .all call, without

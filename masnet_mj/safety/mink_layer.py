@@ -336,6 +336,7 @@ class MinkSafety(ReferenceFilter):
                 failed=bool(held.any()),
                 solve_ms=_ms_since(started),
             )
+        closest = None
         if self.fast_path and self._separable is not None:
             # alpha = approach_fraction(gains), kept while the gains stay the same.
             fast = self._separable.solve_gains(positions, targets, gains)
@@ -351,8 +352,6 @@ class MinkSafety(ReferenceFilter):
                     solve_ms=_ms_since(started),
                     closest=closest,
                 )
-        else:
-            closest = None
         self.qp_solves += 1
         try:
             v = self.scene.solve(positions, targets, self.approach_fraction(gains))
