@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from masnet_mj.envs.core import eternal_links
+from masnet_mj import graph
 from masnet_mj.envs.observations import ObservationShape, Observer
 from masnet_mj.layout import sensor_positions
-from masnet_mj.policies import Decision, Observation, Policy, Targets
+from masnet_mj.policies import Decision, Observation, Policy, plain_targets
 from masnet_mj.scenario import Scenario
 
 #: Where imitate_cvt.py saves the fitted weights and the policy reads them: the environment
@@ -51,7 +51,7 @@ class LearnedCVT(Policy):
         self.observer = Observer(sensor_positions(scenario), self.size, shape)
         # The links the environment's observations hold: the eternal ones, and every tick
         # the robots whose cells border (the observer's, from the partition).
-        self.eternal = eternal_links(scenario)
+        self.eternal = graph.scenario_links(scenario)
         self.weights = np.load(WEIGHTS)["weights"]  # shape (f, 2)
 
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
@@ -63,5 +63,4 @@ class LearnedCVT(Policy):
             p, observation.velocities, part.masses, observation.readings, links
         )
         targets = np.clip(p + features(seen) @ self.weights, 0.0, self.size)
-        n = len(p)
-        return Decision(Targets(targets, np.ones(n), np.zeros(n, dtype=int), np.arange(n)))
+        return Decision(plain_targets(targets))

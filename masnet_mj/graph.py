@@ -4,8 +4,21 @@ Voronoi-neighbour links. Plain numpy and networkx.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import networkx as nx
 import numpy as np
+
+if TYPE_CHECKING:
+    from masnet_mj.scenario import Scenario
+
+
+def scenario_links(scenario: Scenario) -> np.ndarray:
+    """The scenario's eternal links (``policy.graph``, ``policy.ba_edges``,
+    ``policy.graph_seed``), held for the whole task. Shape (e, 2) int."""
+    p = scenario.policy
+    seed = scenario.resolved_seed(p.graph_seed)
+    return eternal_links(scenario.robots.count, p.graph, p.ba_edges, seed)
 
 
 def eternal_links(n: int, kind: str, edges_per_node: int = 1, seed: int = 0) -> np.ndarray:

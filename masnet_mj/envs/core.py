@@ -17,7 +17,7 @@ import numpy as np
 
 from masnet_mj import graph
 from masnet_mj.envs.observations import ObservationShape, Observer
-from masnet_mj.policies import Decision, Observation, Policy, Targets
+from masnet_mj.policies import Decision, Observation, Policy, plain_targets
 from masnet_mj.scenario import Scenario, load_scenario, resolve_scenario
 from masnet_mj.simulation import Simulation
 from masnet_mj.tick import TickState
@@ -29,15 +29,7 @@ class _Hold(Policy):
     placeholder = True
 
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
-        n = len(observation.positions)
-        return Decision(
-            Targets(
-                positions=observation.positions,
-                gains=np.ones(n),
-                modes=np.zeros(n, dtype=int),
-                leaders=np.arange(n),
-            )
-        )
+        return Decision(plain_targets(observation.positions))
 
 
 def load(
@@ -60,14 +52,6 @@ def load(
             return scenario
         scenario = scenario.path
     return load_scenario(resolve_scenario(str(scenario)), [*overrides, *extra], duration=duration)
-
-
-def eternal_links(scenario: Scenario) -> np.ndarray:
-    """The MAS-net's eternal links, held for the whole task whatever decides: the scenario's
-    ``policy.graph`` (BA by default). Shape (e, 2) int."""
-    p = scenario.policy
-    seed = scenario.resolved_seed(p.graph_seed)
-    return graph.eternal_links(scenario.robots.count, p.graph, p.ba_edges, seed)
 
 
 def make_core(
@@ -132,7 +116,6 @@ class Core:
     """
 
     def __init__(self, scenario: Scenario, shape: ObservationShape, h2_weight: float = 0.0) -> None:
-        self.scenario = scenario
         self.shape = shape
         self.h2_weight = h2_weight
         self.sim = Simulation(scenario, policy=_Hold(scenario))
@@ -144,7 +127,8 @@ class Core:
         self._h1_scale = self._h2_scale = 1.0
 
     def _build_links(self) -> None:
-        self.eternal = eternal_links(self.sim.scenario)
+        # The MAS-net's eternal links, held for the whole task whatever decides.
+        self.eternal = graph.scenario_links(self.sim.scenario)
 
     def reset(self, seed: int | None) -> dict[str, np.ndarray]:
         """A new episode (the scenario with master seed ``seed``, or its own); tick 0 seen."""
@@ -171,13 +155,7 @@ class Core:
         assert self.state is not None
         before = self.state
         positions = np.clip(np.asarray(targets, dtype=float).reshape(self.n, 2), 0.0, self.size)
-        decision = Targets(
-            positions=positions,
-            gains=np.ones(self.n),
-            modes=np.zeros(self.n, dtype=int),
-            leaders=np.arange(self.n),
-        )
-        state = self.sim.step(decision)
+        state = self.sim.step(plain_targets(positions))
         self.state = state
         reward = (before.h1 - state.h1) / self._h1_scale
         if self.h2_weight > 0:
@@ -197,4 +175,4 @@ class Core:
         return self.state.working
 
 
-__all__ = ["Core", "StepResult", "check_render_mode", "eternal_links", "load", "make_core"]
+__all__ = ["Core", "StepResult", "check_render_mode", "load", "make_core"]

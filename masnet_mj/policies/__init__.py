@@ -13,7 +13,7 @@ from masnet_mj.policies.cvt_exact import ExactCvtPolicy
 from masnet_mj.policies.plugins import ENTRY_POINT_GROUP, import_policy, load_policy
 from masnet_mj.policies.power_equitable import PowerEquitablePolicy
 from masnet_mj.policies.registry import make_policy, policy_class, policy_names, register_policy
-from masnet_mj.policies.targets import MODE_CVT, MODE_ENCROACH, Targets, cvt_targets
+from masnet_mj.policies.targets import MODE_CVT, MODE_ENCROACH, Targets, cvt_targets, plain_targets
 from masnet_mj.scenario.algorithms import install_loader
 
 register_policy("cvt", CvtPolicy)
@@ -39,6 +39,7 @@ __all__ = [
     "cvt_targets",
     "import_policy",
     "make_policy",
+    "plain_targets",
     "policy_class",
     "policy_names",
     "register_policy",

@@ -47,9 +47,7 @@ class ConsensusPolicy(Policy):
         self.n = scenario.robots.count
         self.arena_size = scenario.arena_size
         self.encroach_gain = p.encroach_gain
-        self.eternal_links = graph.eternal_links(
-            self.n, p.graph, p.ba_edges, scenario.resolved_seed(p.graph_seed)
-        )
+        self.eternal_links = graph.scenario_links(scenario)
         self.settle_tolerance = p.settle_tolerance
         # Control ticks per decision (the scenario checks the period is a whole number of them).
         self.ticks_per_decision = max(1, round(p.decision_period * scenario.control.rate))

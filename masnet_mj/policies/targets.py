@@ -35,9 +35,19 @@ def cvt_targets(centroids: np.ndarray) -> Targets:
     Args:
         centroids: p_i*. Shape (n, 2) [m].
     """
-    n = len(centroids)
+    return plain_targets(centroids)
+
+
+def plain_targets(points: np.ndarray) -> Targets:
+    """Every robot drives to its point at the full gain, in CVT mode, its own leader (no
+    encroaching): Algorithm 1's targets, and any decision made outside the policies.
+
+    Args:
+        points: The targets. Shape (n, 2) [m]; copied.
+    """
+    n = len(points)
     return Targets(
-        positions=centroids.copy(),
+        positions=points.copy(),
         gains=np.ones(n),
         modes=np.full(n, MODE_CVT),
         leaders=np.arange(n),
