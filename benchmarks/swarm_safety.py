@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # the checkout's package, even when another copy is installed
 
 from masnet_mj.safety import MinkSafety  # noqa: E402
-from masnet_mj.voronoi import bounded_voronoi, voronoi_neighbours  # noqa: E402
+from masnet_mj.voronoi import VoronoiDiagram, bounded_voronoi  # noqa: E402
 from masnet_mj.world import World  # noqa: E402
 
 HULL = 0.02
@@ -124,7 +124,7 @@ def time_neighbours(n: int, repeats: int) -> dict[str, float]:
     points = rng.uniform(0.001, 0.999, (n, 2))
     result: dict[str, float] = {}
     for name, run in [
-        ("fast_ms", lambda: voronoi_neighbours(points)),
+        ("fast_ms", lambda: VoronoiDiagram(points).neighbours),
         ("reference_ms", lambda: bounded_voronoi(points)),
     ]:
         samples = []

@@ -11,8 +11,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-# Above this many robots the pair distance uses a KD-tree instead of all n^2 pairs.
-_PAIRWISE_MAX_ROBOTS = 256
+from masnet_mj.accelerators import PAIRWISE_MAX_ROBOTS
 
 
 def information_uncertainty(
@@ -58,7 +57,7 @@ def mean_centroid_distance(robots: np.ndarray, centroids: np.ndarray) -> float:
 def pairwise(n: int) -> bool:
     """Whether :func:`min_pair_distance` of n robots takes every pair's x*x + y*y (no KD-tree):
     then any computation of the same pairs' x*x + y*y, min, then sqrt, gives its float."""
-    return n <= _PAIRWISE_MAX_ROBOTS
+    return n <= PAIRWISE_MAX_ROBOTS
 
 
 def min_pair_distance(robots: np.ndarray) -> float:
@@ -70,7 +69,7 @@ def min_pair_distance(robots: np.ndarray) -> float:
     n = len(robots)
     if n < 2:
         return float("inf")
-    if n > _PAIRWISE_MAX_ROBOTS:
+    if n > PAIRWISE_MAX_ROBOTS:
         distances, _ = cKDTree(robots).query(robots, k=2)
         return float(distances[:, 1].min())
     # All pairs at once; called every tick, so a few array operations rather than pdist,

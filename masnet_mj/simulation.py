@@ -131,11 +131,6 @@ class Simulation:
         self._field_advances = type(self.field_model).advance is not FieldModel.advance
         self.info = RunInfo(s, self.sensors, self.policy.eternal_links, self.world.hull_radius)
 
-    @property
-    def eternal_links(self) -> np.ndarray:
-        """The policy's eternal links. Shape (e, 2) int."""
-        return self.policy.eternal_links
-
     def reset(
         self,
         seed: int | None = None,

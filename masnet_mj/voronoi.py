@@ -4,23 +4,22 @@ Uses the mirror construction: reflecting the generators across the four walls ma
 Voronoi cells of the original generators exactly their cells clipped to the square, with no
 polygon clipping. Plain numpy and scipy.
 
-:func:`voronoi_neighbours` gives the neighbour pairs alone, with array operations on qhull's
-diagram (about n log n, qhull's cost); :func:`bounded_voronoi` is the reference, which also
-builds every cell (all sorted at once, no loop in Python per cell). Both keep a pair iff its
-Voronoi ridge is longer than ``_MIN_RIDGE``; tests check they agree on random and
-near-degenerate configurations (tests/test_voronoi.py).
+:func:`bounded_voronoi` is the reference, which builds every cell (all sorted at once, no loop
+in Python per cell) and the neighbour pairs. :class:`VoronoiDiagram` is one qhull diagram read
+both ways: its neighbour pairs come from array operations on qhull's diagram alone (about
+n log n, qhull's cost) and its cells, built on first access, are :func:`bounded_voronoi`'s, to
+the bit. Both keep a pair iff its Voronoi ridge is longer than ``_MIN_RIDGE``; tests check they
+agree on random and near-degenerate configurations (tests/test_voronoi.py).
 
-:class:`VoronoiDiagram` is one qhull diagram read both ways: its neighbour pairs are
-:func:`voronoi_neighbours`'s and its cells, built on first access, :func:`bounded_voronoi`'s, to
-the bit. The consensus policy needs the pairs every tick and a recording the cells on some
-ticks: one diagram per tick serves both. Above ``PLAIN_DIAGRAM_ABOVE`` generators the pairs
-come from the generators' own diagram with its ridges clipped to the square (n points instead
-of 5n: :func:`~masnet_mj.voronoi_ridges.ridges`, the diagram the partition tracker reads the
-same tick, shared with it through the run's :class:`~masnet_mj.voronoi_ridges.RidgeMemo` when
-one is given), equal to the full mirror's in exact arithmetic; near-degenerate diagrams, where
-qhull's rounding depends on the point set, fall back to the full mirror; so do the cells, which
-above it are the square cut by each generator's neighbours' half-planes
-(:mod:`~masnet_mj.halfplanes`), equal to the mirror's within rounding.
+The consensus policy needs the pairs every tick and a recording the cells on some ticks: one
+diagram per tick serves both. Above ``PLAIN_DIAGRAM_ABOVE`` generators the pairs come from the
+generators' own diagram with its ridges clipped to the square (n points instead of 5n:
+:func:`~masnet_mj.voronoi_ridges.ridges`, the diagram the partition tracker reads the same tick,
+shared with it through the run's :class:`~masnet_mj.voronoi_ridges.RidgeMemo` when one is
+given), equal to the full mirror's in exact arithmetic; near-degenerate diagrams, where qhull's
+rounding depends on the point set, fall back to the full mirror; so do the cells, which above it
+are the square cut by each generator's neighbours' half-planes (:mod:`~masnet_mj.halfplanes`),
+equal to the mirror's within rounding.
 """
 
 from __future__ import annotations
@@ -32,6 +31,7 @@ from typing import TYPE_CHECKING, NamedTuple, overload
 import numpy as np
 from scipy.spatial import Voronoi
 
+from masnet_mj.accelerators import PLAIN_DIAGRAM_ABOVE
 from masnet_mj.halfplanes import clip_square
 from masnet_mj.voronoi_ridges import DEGENERATE_RIDGE, RidgeMemo, Ridges, qhull_voronoi, ridges
 
@@ -41,10 +41,6 @@ if TYPE_CHECKING:  # an annotation only: reading cells needs no partition packag
 # Ridges shorter than this [m] are a shared corner, not a shared boundary (four co-circular
 # generators), and do not make two cells neighbours.
 _MIN_RIDGE = 1e-9
-
-#: Above this many generators the neighbours come from the generators' own diagram, its
-#: ridges clipped to the square (see :func:`_clipped_neighbours`): n points instead of 5n.
-PLAIN_DIAGRAM_ABOVE = 50
 
 
 class BoundedVoronoi(NamedTuple):
@@ -83,26 +79,6 @@ def bounded_voronoi(points: np.ndarray, size: float = 1.0) -> BoundedVoronoi:
     pairs = np.sort(ridges[inside][length > _MIN_RIDGE], axis=1)
     order = np.lexsort((pairs[:, 1], pairs[:, 0]))
     return BoundedVoronoi(cells=cells, neighbours=pairs[order].astype(np.intp))
-
-
-def voronoi_neighbours(points: np.ndarray, size: float = 1.0) -> np.ndarray:
-    """Index pairs of the cells of ``points`` clipped to (0, size)^2 that share a boundary
-    segment: :func:`bounded_voronoi`'s ``neighbours``, without building the cells.
-
-    The same qhull diagram of the same mirrored points, read with array operations only, so the
-    ridge lengths are the reference's to the last bit, degenerate inputs included. (A Delaunay
-    triangulation with circumcentres computed here is about 1.5 times faster, but disagrees on
-    near-co-circular generators: qhull merges such triangles into one Voronoi vertex, a ridge
-    of length 0, where exact circumcentres are up to 1e-7 m apart; measured in docs/swarm.md.)
-
-    Args:
-        points: Generators, strictly inside the square and pairwise distinct. Shape (n, 2) [m].
-        size: Side of the square [m].
-
-    Returns:
-        Pairs (i < j), sorted. Shape (p, 2) int.
-    """
-    return VoronoiDiagram(points, size).neighbours
 
 
 class VoronoiDiagram:

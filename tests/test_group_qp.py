@@ -8,13 +8,13 @@ import daqp
 import mink
 import numpy as np
 import pytest
+from mink_groups import GroupProblems
 from safety_cases import SEED
 from test_safety_closed_form import random_layout
 
 from masnet_mj.safety import DAMPING, derive_tuning, group_qp, sparse_qp
 from masnet_mj.safety.group_qp import GroupQp, GroupQpError
 from masnet_mj.safety.groups import pairs_within
-from masnet_mj.safety.ik_problem import GroupProblems
 
 HULL = 0.02  # models/robot.xml's hull radius [m]
 TUNING = derive_tuning(kp=8.0, kd=5.0, dt=0.02, max_speed=0.1, min_distance=0.005)

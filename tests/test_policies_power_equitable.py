@@ -7,11 +7,18 @@ from masnet_mj.layout import sensor_positions
 from masnet_mj.metrics import information_uncertainty, workload_imbalance
 from masnet_mj.partition import partition
 from masnet_mj.partition.equitable import equalize_weights
-from masnet_mj.partition.power import power_partition
+from masnet_mj.partition.power import power_assignment
 from masnet_mj.placement import grid_sensors
 from masnet_mj.policies import PowerEquitablePolicy, policy_class
 from masnet_mj.scenario import Scenario, SensorConfig
 from masnet_mj.voronoi import VoronoiDiagram
+
+
+def power_partition(sensors, readings, robots, weights, area):
+    """The power cells' partition (assignment, workloads, centroids) and each sensor's cost."""
+    assignment, cost = power_assignment(sensors, robots, weights)
+    return partition(sensors, readings, robots, area, assignment=assignment), cost
+
 
 SOURCES = np.array([[0.3, 0.3], [0.3, 0.7], [0.7, 0.3], [0.7, 0.7]])
 

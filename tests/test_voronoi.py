@@ -7,7 +7,6 @@ from masnet_mj.voronoi import (
     PLAIN_DIAGRAM_ABOVE,
     VoronoiDiagram,
     bounded_voronoi,
-    voronoi_neighbours,
 )
 from masnet_mj.voronoi_ridges import RidgeMemo, Ridges
 
@@ -95,7 +94,7 @@ def test_fast_neighbours_equal_the_reference(n: int) -> None:
     rng = np.random.default_rng(n)
     for name, points in _layouts(n, rng).items():
         expected = bounded_voronoi(points).neighbours
-        actual = voronoi_neighbours(points)
+        actual = VoronoiDiagram(points).neighbours
         assert actual.dtype == expected.dtype, name
         np.testing.assert_array_equal(actual, expected, err_msg=name)
 
@@ -103,12 +102,12 @@ def test_fast_neighbours_equal_the_reference(n: int) -> None:
 def test_fast_neighbours_follow_the_arena_size() -> None:
     points = np.random.default_rng(7).uniform(0.1, 2.9, (40, 2))
     np.testing.assert_array_equal(
-        voronoi_neighbours(points, 3.0), bounded_voronoi(points, 3.0).neighbours
+        VoronoiDiagram(points, 3.0).neighbours, bounded_voronoi(points, 3.0).neighbours
     )
 
 
 def test_fast_neighbours_of_one_generator_are_none() -> None:
-    assert voronoi_neighbours(np.array([[0.3, 0.6]])).shape == (0, 2)
+    assert VoronoiDiagram(np.array([[0.3, 0.6]])).neighbours.shape == (0, 2)
 
 
 def _cells_one_by_one(points: np.ndarray, size: float = 1.0) -> list[np.ndarray]:

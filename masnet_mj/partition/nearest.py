@@ -13,12 +13,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from masnet_mj.accelerators import BRUTE_FORCE_MAX_ROBOTS
+
 # Two distances closer than this (relative) are re-decided by the exact brute-force rule, so the
 # KD-tree's rounding never decides a tie; the tracker also re-decides every such sensor each tick.
 TIE_RTOL = 1e-9
-# Up to this many robots the brute force (one broadcast pass) beats a KD-tree query; measured on
-# the 2-core benchmark machine, the two cross between 30 and 100 robots.
-BRUTE_FORCE_MAX_ROBOTS = 32
 # Sensors per broadcast block of the brute force: bounds the (block, n) scratch arrays.
 _BLOCK = 8192
 # From this many sensors on, _first_minimum beats numpy's argmin along axis 0 (measured with

@@ -20,12 +20,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from masnet_mj.partition.cells import Partition, partition
+from masnet_mj.accelerators import BRUTE_FORCE_MAX_ROBOTS
 from masnet_mj.partition.power_ridges import power_ridges
 from masnet_mj.partition.raster import SensorGrid, raster_nearest
 
-# As in :mod:`~masnet_mj.partition.nearest`: the brute force below, the KD-tree above.
-BRUTE_FORCE_MAX_ROBOTS = 32
 # Lifted distances closer than this (relative) are re-decided by the brute force.
 TIE_RTOL = 1e-9
 # Sensors per block of the brute force: bounds the (block, n) scratch arrays.
@@ -148,29 +146,3 @@ def _raster_assignment(
         return power_assignment(np.column_stack([sx, sy]), robots, weights)[0]
 
     return raster_nearest(grid, robots, diagram.pairs, diagram.ends, tolerance, exact)
-
-
-def power_partition(
-    sensors: np.ndarray,
-    readings: np.ndarray,
-    robots: np.ndarray,
-    weights: np.ndarray,
-    cell_area: float,
-    grid: SensorGrid | None = None,
-) -> tuple[Partition, np.ndarray]:
-    """The power cells' assignment, workloads and centroids, and each sensor's power cost.
-
-    Args:
-        sensors: q_j. Shape (m, 2) [m].
-        readings: phi(q_j). Shape (m,) [density].
-        robots: p_i. Shape (n, 2) [m].
-        weights: w_i. Shape (n,) [m^2].
-        cell_area: Delta A [m^2].
-        grid: The grid the sensors lie on, or None (see :func:`power_assignment`).
-
-    Returns:
-        The partition (an empty cell has mass 0 and its robot's position as centroid) and the
-        power cost per sensor (shape (m,) [m^2]).
-    """
-    assignment, cost = power_assignment(sensors, robots, weights, grid)
-    return partition(sensors, readings, robots, cell_area, assignment=assignment), cost

@@ -9,9 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Up to this many robots, the two largest steps by sorting a Python list: Python beats a
-#: numpy partition's call overhead.
-FEW_ROBOTS = 64
+from masnet_mj.accelerators import FEW_ROBOTS
 
 
 class Regions:

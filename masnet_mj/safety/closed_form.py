@@ -14,6 +14,7 @@ import mink
 import mujoco
 import numpy as np
 
+from masnet_mj.safety.rows import PairGeometry, RowRule
 from masnet_mj.safety.separable_scene import (
     collision_pairs,
     hulls_are_matching_spheres,
@@ -103,7 +104,8 @@ class SeparableStep:
         self._inner_low, self._inner_high = _inner_band(
             self.lower_scaled, self.upper_scaled, step_limit
         )
-        self.row_scale = tuning.collision_gain / tuning.dt
+        #: The collision rows' bound (:mod:`~masnet_mj.safety.rows`).
+        self.rule = RowRule(tuning)
         self.detection_distance = tuning.detection_distance
         self.tuning = tuning
         # Caches of solve_gains (the last gains' alpha) and _any_binds (of the last pairs).
@@ -344,22 +346,20 @@ class SeparableStep:
         """
         if radius_sum is None:
             radius_sum = self.radius_sum
-        offset = positions[second] - positions[first]
-        centre_distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
-        binds = np.zeros(len(first), dtype=bool)
-        near = np.flatnonzero(
-            centre_distance < radius_sum + self.detection_distance + self.RANGE_SLACK
-        )
+        return self.binds(PairGeometry.measure(positions, first, second, radius_sum), step)
+
+    def binds(self, pairs: PairGeometry, step: np.ndarray) -> np.ndarray:
+        """:meth:`binding` of pairs measured already (this tick's, :mod:`~masnet_mj.safety.rows`)
+        at the displacement ``step`` (shape (n, 2) [m]). Shape (m,) bool."""
+        binds = np.zeros(len(pairs.first), dtype=bool)
+        near = np.flatnonzero(self.rule.in_range(pairs, self.RANGE_SLACK))
         if not near.size:
             return binds
-        centre_distance = centre_distance[near]
-        gap = centre_distance - radius_sum[near]
-        relative = step[first[near]] - step[second[near]]
-        closing = np.einsum("ij,ij->i", offset[near], relative) / centre_distance
-        # gain (gap - min_distance) / dt, negative within min_distance: the pair must separate
-        # (ik_problem.SeparatingCollisionLimit; gap <= 0 always binds, below).
-        room = self.row_scale * (gap - self.min_distance)
-        binds[near] = (gap <= 0.0) | (closing > room - self.ROW_SLACK)
+        pairs = pairs.take(near)
+        # A row's room, negative within min_distance (the pair must separate); gap <= 0
+        # always binds (mink's normal flips or is undefined there).
+        room = self.rule.room(pairs.gap)
+        binds[near] = (pairs.gap <= 0.0) | (pairs.closing(step) > room - self.ROW_SLACK)
         return binds
 
 

@@ -4,15 +4,13 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from masnet_mj.accelerators import GROUPED_SAFETY_ABOVE
 from masnet_mj.safety.base import PassThrough, ReferenceFilter
 from masnet_mj.safety.mink_layer import MinkSafety
 
 if TYPE_CHECKING:
     from masnet_mj.scenario import Scenario
     from masnet_mj.world import World
-
-#: Robot count above which the mink layer solves one QP per group of binding pairs.
-GROUPED_SAFETY_ABOVE = 50
 
 
 def make_reference_filter(scenario: Scenario, world: World) -> ReferenceFilter:

@@ -30,16 +30,14 @@ import daqp
 import numpy as np
 import scipy.sparse as sp
 
+from masnet_mj.accelerators import SPARSE_GROUP_ABOVE as SPARSE_ABOVE
 from masnet_mj.exceptions import MasnetError
+from masnet_mj.safety.rows import PairGeometry, RowRule
 from masnet_mj.safety.sparse_qp import solve_sparse
 from masnet_mj.safety.tuning import Tuning
 
 #: daqp's "no bound" for the collision rows' lower side (what qpsolvers passes too).
 NO_LOWER_BOUND = -1e30
-#: Groups of more robots go to the sparse solver (:mod:`~masnet_mj.safety.sparse_qp`), the
-#: rest to daqp's dense active set (faster up to ~30 robots; kept to 50 so that groups of
-#: up to 50 get exactly what mink's daqp-solved QP gives, docs/swarm.md).
-SPARSE_ABOVE = 50
 
 
 class GroupQpError(MasnetError):
@@ -82,15 +80,14 @@ class GroupQp:
         self.lowest_step = -self.step_limit
         self.hull_radius = np.asarray(hull_radius, dtype=float)
         self.configuration_gain = tuning.configuration_gain
-        self.row_scale = tuning.collision_gain / tuning.dt
-        self.min_distance = tuning.min_distance
-        self.detection_distance = tuning.detection_distance
+        #: The collision rows' bound (:mod:`~masnet_mj.safety.rows`).
+        self.rule = RowRule(tuning)
         self.dt = tuning.dt
 
     def solve(
         self,
         members: np.ndarray,
-        pairs: np.ndarray,
+        pairs: np.ndarray | PairGeometry,
         positions: np.ndarray,
         targets: np.ndarray,
         alpha: np.ndarray,
@@ -100,8 +97,9 @@ class GroupQp:
 
         Args:
             members: The group's robot indices, sorted. Shape (k,) int.
-            pairs: Robot index pairs (i < j) of the group that may be in range; pairs whose
-                gap is not below the detection distance get no row. Shape (m, 2) int.
+            pairs: Robot index pairs (i < j) of the group that may be in range, shape (m, 2)
+                int, or those pairs measured at ``positions`` already (the tick's); pairs whose
+                gap is not below the detection distance get no row.
             positions: Every robot's position (slide-joint qpos). Shape (n, 2) [m].
             targets: Every robot's target. Shape (n, 2) [m].
             alpha: Every robot's task gain. Shape (n,).
@@ -149,7 +147,7 @@ class GroupQp:
         return np.asarray(x).reshape(-1, 2) / self.dt
 
     def _collision_rows(
-        self, members: np.ndarray, pairs: np.ndarray, positions: np.ndarray
+        self, members: np.ndarray, pairs: np.ndarray | PairGeometry, positions: np.ndarray
     ) -> tuple[np.ndarray | sp.csc_matrix, np.ndarray]:
         """CollisionAvoidanceLimit's rows over the group's dofs, shape (r, 2k) (sparse above
         :data:`SPARSE_ABOVE` robots), and bounds,
@@ -170,31 +168,28 @@ class GroupQp:
             rows[np.arange(len(pairs))[:, None], columns] = values
         return rows, bound
 
+    def measure(self, pairs: np.ndarray, positions: np.ndarray) -> PairGeometry:
+        """Robot index pairs (shape (m, 2) int) measured at ``positions`` (shape (n, 2) [m])."""
+        first, second = pairs[:, 0], pairs[:, 1]
+        radius_sum = self.hull_radius[first] + self.hull_radius[second]
+        return PairGeometry.measure(positions, first, second, radius_sum)
+
     def pair_rows(
-        self, pairs: np.ndarray, positions: np.ndarray
+        self, pairs: np.ndarray | PairGeometry, positions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The collision rows n . (dq_a - dq_b) <= bound of the pairs whose gap is below the
-        detection distance: those pairs (a, b), shape (r, 2) int, the unit normals n from a to
-        b, shape (r, 2), and the bounds, shape (r,) [m of dq].
+        """The collision rows n . (dq_a - dq_b) <= bound (:mod:`~masnet_mj.safety.rows`) of
+        the pairs whose gap is below the detection distance (mink's rule): those pairs (a, b),
+        shape (r, 2) int, the unit normals n from a to b, shape (r, 2), and the bounds, shape
+        (r,) [m of dq].
 
         Args:
-            pairs: Robot index pairs that may be in range. Shape (m, 2) int.
+            pairs: Robot index pairs that may be in range, shape (m, 2) int, or those pairs
+                measured at ``positions`` already.
             positions: Every robot's position. Shape (n, 2) [m].
         """
-        first, second = pairs[:, 0], pairs[:, 1]
-        offset = positions[second] - positions[first]
-        centre_distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
-        gap = centre_distance - self.hull_radius[first] - self.hull_radius[second]
-        near = gap < self.detection_distance
+        if not isinstance(pairs, PairGeometry):
+            pairs = self.measure(pairs, positions)
+        near = pairs.gap < self.rule.detection_distance
         if not near.all():
-            gap, centre_distance, offset = gap[near], centre_distance[near], offset[near]
-            pairs = pairs[near]
-        if centre_distance.all():
-            normal = offset / centre_distance[:, None]
-        else:  # coincident centres: mju_normalize3 turns the zero normal into (1, 0, 0)
-            normal = offset / np.where(centre_distance > 0.0, centre_distance, 1.0)[:, None]
-            normal[centre_distance == 0.0] = [1.0, 0.0]
-        # gain (gap - min_distance) / dt, negative within min_distance (the pair must separate,
-        # ik_problem.SeparatingCollisionLimit); 0 for overlapping hulls, as mink's.
-        bound = np.where(gap >= 0.0, self.row_scale * (gap - self.min_distance), 0.0)
-        return pairs, normal, bound
+            pairs = pairs.take(near)
+        return pairs.pairs, pairs.normals(), self.rule.bound(pairs.gap)

@@ -29,6 +29,7 @@ from masnet_mj.safety.groups import (
     pairs_by_group,
     pairs_within,
 )
+from masnet_mj.safety.rows import PairGeometry
 from masnet_mj.safety.tuning import Tuning
 
 #: Ticks a pair tight, or joining two groups, in a crowd's group stays in the next ticks'
@@ -103,8 +104,9 @@ class GroupedSolver:
         v = step / self.dt
         pairs = self._pairs(positions, removed, coasting)
         first, second = pairs[:, 0], pairs[:, 1]
-        radius_sum = self.hull_radius[first] + self.hull_radius[second]
-        labels = self._starting_groups(positions, step, pairs, radius_sum)
+        # Every pair within reach, measured once for the tick (:mod:`~masnet_mj.safety.rows`).
+        measured = self.measure(positions, pairs)
+        labels = self._starting_groups(step, pairs, measured)
         merged = [pairs[:0]]
         held = np.zeros(n, dtype=bool)
         # A robot whose closed form cannot be trusted is solved by the QP, which reports why;
@@ -115,10 +117,7 @@ class GroupedSolver:
             joined = pairs[:0]
             if not len(pending):
                 cross = np.flatnonzero(labels[first] != labels[second])
-                binds = separable.binding(
-                    positions, step, first[cross], second[cross], radius_sum[cross]
-                )
-                joined = pairs[cross[binds]]
+                joined = pairs[cross[separable.binds(measured.take(cross), step)]]
                 if not len(joined):
                     break
             labels = merge_groups(labels, joined)
@@ -132,20 +131,26 @@ class GroupedSolver:
                     members, inside, positions, targets, alpha, fixed
                 )
                 step[members] = np.where(held[members, None], 0.0, v[members] * self.dt)
-        tight = pairs[separable.binding(positions, step, first, second, radius_sum)]
+        tight = pairs[separable.binds(measured, step)]
         self.remember(tight, np.concatenate(merged), labels)
         self.last_step = np.where(held[:, None], 0.0, step)
         return v, held
 
+    def measure(self, positions: np.ndarray, pairs: np.ndarray) -> PairGeometry:
+        """The pairs (shape (m, 2) int) measured at ``positions`` (shape (n, 2) [m])."""
+        first, second = pairs[:, 0], pairs[:, 1]
+        radius_sum = self.hull_radius[first] + self.hull_radius[second]
+        return PairGeometry.measure(positions, first, second, radius_sum)
+
     def _starting_groups(
-        self, positions: np.ndarray, step: np.ndarray, pairs: np.ndarray, radius_sum: np.ndarray
+        self, step: np.ndarray, pairs: np.ndarray, measured: PairGeometry
     ) -> np.ndarray:
         """Group label per robot to start the tick from, shape (n,) int: the remembered groups,
         and into each of more than SPARSE_ABOVE robots every robot that a row would nearly
         bind to it, guessing the group's steps from the last tick's and the others' from the
         closed form (``step``, shape (n, 2) [m]). Such a robot would otherwise join only
         once the group is solved, and cost a second solve of it; one too many costs little."""
-        n = len(positions)
+        n = len(step)
         labels = merge_groups(np.arange(n), self.seeds.pairs())
         size = np.bincount(labels, minlength=n)[labels]
         crowd = size > SPARSE_ABOVE
@@ -156,13 +161,9 @@ class GroupedSolver:
             (crowd[first] != crowd[second]) | (crowd[first] & (labels[first] != labels[second]))
         )
         guess = np.where(crowd[:, None], self.last_step, step)
-        a, b = first[edge], second[edge]
-        offset = positions[b] - positions[a]
-        distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
-        gap = distance - radius_sum[edge]
-        closing = np.einsum("ij,ij->i", offset, guess[a] - guess[b]) / np.maximum(distance, 1e-12)
-        room = self.separable.row_scale * (gap - self.separable.min_distance)
-        near = (gap <= 0.0) | (closing > room - NEAR_MARGIN)
+        rows = measured.take(edge)
+        room = self.separable.rule.room(rows.gap)
+        near = (rows.gap <= 0.0) | (rows.closing(guess, floor=1e-12) > room - NEAR_MARGIN)
         return merge_groups(labels, pairs[edge[near]])
 
     def remember(self, tight: np.ndarray, joined: np.ndarray, labels: np.ndarray) -> None:

@@ -2,9 +2,9 @@
 collision limits, solved for one control period.
 
 The whole-scene QP of :class:`~masnet_mj.safety.mink_layer.MinkSafety` is one
-:class:`IkProblem` over the scene's model. :class:`GroupProblems` is mink's QP of a group of
-robots solved apart, over a scene of that many robots: the reference that the grouped path's
-numpy QP (:class:`~masnet_mj.safety.group_qp.GroupQp`) is tested against.
+:class:`IkProblem` over the scene's model. tests/mink_groups.py builds one per group of robots,
+over a scene of that many robots: the reference that the grouped path's numpy QP
+(:class:`~masnet_mj.safety.group_qp.GroupQp`) is tested against.
 """
 
 from __future__ import annotations
@@ -15,10 +15,9 @@ import mink
 import mujoco
 import numpy as np
 
-from masnet_mj.naming import robot_prefix
 from masnet_mj.safety.closed_form import DAMPING
+from masnet_mj.safety.rows import RowRule
 from masnet_mj.safety.tuning import Tuning
-from masnet_mj.world import World
 
 #: The QP solver mink hands its problem to; a dependency of the package.
 SOLVER = "daqp"
@@ -95,13 +94,7 @@ def make_collision_limit(
     """mink's collision limit over every pair of the robots' hulls (see :func:`make_limits`),
     its rows pushing apart within the minimum distance (:class:`SeparatingCollisionLimit`)."""
     hulls = [int(g) for g in hull_geoms]
-    return SeparatingCollisionLimit(
-        model,
-        [(hulls, hulls)],
-        gain=tuning.collision_gain,
-        minimum_distance_from_collisions=tuning.min_distance,
-        collision_detection_distance=tuning.detection_distance,
-    )
+    return SeparatingCollisionLimit(model, [(hulls, hulls)], tuning)
 
 
 class SeparatingCollisionLimit(mink.CollisionAvoidanceLimit):
@@ -121,6 +114,22 @@ class SeparatingCollisionLimit(mink.CollisionAvoidanceLimit):
     #: What the closed form and the group QPs check before reproducing these rows.
     separates_within_min_distance = True
 
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        geom_pairs: list[tuple[list[int], list[int]]],
+        tuning: Tuning,
+    ) -> None:
+        super().__init__(
+            model,
+            geom_pairs,
+            gain=tuning.collision_gain,
+            minimum_distance_from_collisions=tuning.min_distance,
+            collision_detection_distance=tuning.detection_distance,
+        )
+        #: The bound within the minimum distance: every solver's (:mod:`~masnet_mj.safety.rows`).
+        self.rule = RowRule(tuning)
+
     def compute_qp_inequalities(
         self, configuration: mink.Configuration, dt: float
     ) -> mink.Constraint:
@@ -137,7 +146,7 @@ class SeparatingCollisionLimit(mink.CollisionAvoidanceLimit):
                 self.model, configuration.data, a, b, self.collision_detection_distance, fromto
             )
             if 0.0 <= d < self.minimum_distance_from_collisions:
-                h[idx] = self.gain * (d - self.minimum_distance_from_collisions) / dt
+                h[idx] = self.rule.room(d)
         return constraint
 
 
@@ -218,56 +227,3 @@ class IkProblem:
             configuration, self.tasks, self.dt, SOLVER, damping=DAMPING, limits=self.limits
         )
         return v[self.dof_adr]
-
-
-class GroupProblems:
-    """One :class:`IkProblem` per group size, over a scene of that many robots, built on first
-    use and reused for every group of that size.
-
-    A group's robots take the scene's first k robot slots; their joint ranges are copied from
-    the whole scene's ConfigurationLimit at each solve, so the group's limits are the whole
-    scene's limits restricted to its robots. The hulls and centre sites of the group scenes are
-    models/robot.xml's, which :meth:`MinkSafety.__init__` checks against the whole scene.
-
-    Args:
-        lower: The whole scene's lower joint range ends per robot. Shape (n, 2) [m].
-        upper: Its upper ends. Shape (n, 2) [m].
-        tuning: The limits' gains.
-    """
-
-    def __init__(self, lower: np.ndarray, upper: np.ndarray, tuning: Tuning) -> None:
-        self.lower = lower
-        self.upper = upper
-        self.tuning = tuning
-        self.problems: dict[int, IkProblem] = {}
-
-    def problem(self, size: int) -> IkProblem:
-        """The problem over ``size`` robots."""
-        if size not in self.problems:
-            world = World.build(np.full((size, 2), 0.5), np.zeros((0, 2)))
-            self.problems[size] = IkProblem(
-                world.model,
-                world.qpos_adr,
-                world.dof_adr,
-                [f"{robot_prefix(i)}center" for i in range(size)],
-                world.hull_geom_ids,
-                self.tuning,
-            )
-        return self.problems[size]
-
-    def solve(
-        self, members: np.ndarray, positions: np.ndarray, targets: np.ndarray, alpha: np.ndarray
-    ) -> np.ndarray:
-        """The velocity of the group's robots, solved apart. Shape (k, 2) [m/s].
-
-        Args:
-            members: The group's robot indices. Shape (k,) int.
-            positions: Every robot's position. Shape (n, 2) [m].
-            targets: Every robot's target. Shape (n, 2) [m].
-            alpha: Every robot's task gain. Shape (n,).
-        """
-        problem = self.problem(len(members))
-        configuration_limit = problem.built_limits[0]
-        configuration_limit.lower[problem.qpos_adr] = self.lower[members]
-        configuration_limit.upper[problem.qpos_adr] = self.upper[members]
-        return problem.solve(positions[members], targets[members], alpha[members])

@@ -25,6 +25,8 @@ import scipy.linalg
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
+from masnet_mj.accelerators import DENSE_POLISH_DOFS
+
 #: piqp's absolute and relative tolerances.
 TOLERANCE = 1e-12
 #: Slack [m of dq] below which a row or bound counts as tight for the polish.
@@ -33,10 +35,6 @@ TIGHT = 1e-9
 POLISH_ROUNDS = 5
 #: Largest violation [m of dq] of a row, bound or multiplier sign the polish may leave.
 KKT_SLACK = 1e-12
-#: Groups of at most this many dofs are polished with dense arrays (docs/swarm.md: at 200
-#: dofs 0.13-0.4 ms a round against SuperLU's 0.6; equal near 280; above ~300 the dense
-#: products go to OpenBLAS's threads and take 8-16 ms on this 2-core machine).
-DENSE_POLISH_DOFS = 240
 
 
 def solve_sparse(
