@@ -202,7 +202,7 @@ def test_closed_form_is_refused_when_mink_limits_differ_from_its_tuning(changed:
     configuration_limit, velocity_limit, collision = layer.limits
     assert isinstance(configuration_limit, mink.ConfigurationLimit)
     assert isinstance(velocity_limit, mink.VelocityLimit)
-    assert isinstance(collision, safety.ik_problem.ActivePairs)
+    assert isinstance(collision, safety.row_limit.HullPairsLimit)
 
     def build(tuning: Tuning) -> SeparableStep | None:
         return SeparableStep.build(
@@ -213,7 +213,7 @@ def test_closed_form_is_refused_when_mink_limits_differ_from_its_tuning(changed:
             site_ids=[model.site(f"{robot_prefix(i)}center").id for i in range(3)],
             hull_geoms=world.hull_geom_ids,
             tasks=layer.tasks,
-            limits=(configuration_limit, velocity_limit, collision.limit),
+            limits=(configuration_limit, velocity_limit, collision),
             tuning=tuning,
         )
 

@@ -12,7 +12,7 @@ from test_safety_closed_form import random_layout
 from masnet_mj.safety import derive_tuning
 from masnet_mj.safety.group_qp import GroupQp
 from masnet_mj.safety.groups import pairs_within
-from masnet_mj.safety.ik_problem import ActivePairs
+from masnet_mj.safety.row_limit import HullPairsLimit
 from masnet_mj.safety.rows import PairGeometry, RowRule
 
 HULL = 0.02  # models/robot.xml's hull radius [m]
@@ -52,8 +52,8 @@ def test_a_pair_is_measured_from_the_first_robot_to_the_second() -> None:
 
 @pytest.mark.parametrize("k", [2, 6, 15])
 def test_the_rows_are_minks_rows(k: int) -> None:
-    """The group QP's rows (normals, bounds, pairs) equal mink's CollisionAvoidanceLimit's
-    (as ik_problem builds it) over a scene of the same robots, row for row."""
+    """The group QP's rows (normals, bounds, pairs), built in numpy, equal the whole-scene QP's
+    (HullPairsLimit's, MuJoCo's distances) over a scene of the same robots, row for row."""
     rng = np.random.default_rng([7, k])
     problem = GroupProblems(np.full((k, 2), HULL), np.full((k, 2), 1.0 - HULL), TUNING).problem(k)
     numpy_qp = GroupQp(
@@ -67,7 +67,7 @@ def test_the_rows_are_minks_rows(k: int) -> None:
         tuning=TUNING,
     )
     collision = problem.limits[-1]
-    assert isinstance(collision, ActivePairs)
+    assert isinstance(collision, HullPairsLimit)
     rows_seen = 0
     for gap in (0.001, 0.004, 0.02):  # some pairs within min_distance, some beyond reach
         # A box the layout fits in loosely, so that some pairs are in range and some not.
@@ -85,6 +85,7 @@ def test_the_rows_are_minks_rows(k: int) -> None:
         if minks.G is None:
             assert len(pairs) == 0
             continue
+        assert minks.h is not None
         # Same rows, perhaps in another order: sort both by their bound and coefficients.
         order_mink = np.lexsort(np.column_stack([minks.G, minks.h]).T)
         order_ours = np.lexsort(np.column_stack([ours, bound]).T)
@@ -92,3 +93,70 @@ def test_the_rows_are_minks_rows(k: int) -> None:
         np.testing.assert_allclose(bound[order_ours], minks.h[order_mink], rtol=1e-9, atol=1e-12)
         rows_seen += len(pairs)
     assert rows_seen > 0
+
+
+def _minks_rows(limit: mink.CollisionAvoidanceLimit, configuration: mink.Configuration) -> dict:
+    """mink's own finite rows, by their pair of geoms: (G row, bound)."""
+    constraint = limit.compute_qp_inequalities(configuration, TUNING.dt)
+    assert constraint.G is not None and constraint.h is not None
+    return {
+        tuple(limit.geom_id_pairs[r]): (constraint.G[r], constraint.h[r])
+        for r in np.flatnonzero(np.isfinite(constraint.h))
+    }
+
+
+@pytest.mark.parametrize("k", [3, 12, 40])
+def test_the_whole_scenes_rows_are_minks_to_the_bit(k: int) -> None:
+    """HullPairsLimit measures only the pairs a KD-tree finds in reach, and writes exactly the
+    rows of mink's CollisionAvoidanceLimit over every pair (same floats), except inside the
+    minimum distance, where mink's bound is 0 and this one the room of RowRule (negative)."""
+    rng = np.random.default_rng([11, k])
+    problem = GroupProblems(np.full((k, 2), HULL), np.full((k, 2), 1.0 - HULL), TUNING).problem(k)
+    ours = problem.limits[-1]
+    assert isinstance(ours, HullPairsLimit)
+    model = problem.configuration.model
+    hulls = [int(g) for g in ours.hulls]
+    minks = mink.CollisionAvoidanceLimit(
+        model,
+        [(hulls, hulls)],
+        gain=TUNING.collision_gain,
+        minimum_distance_from_collisions=TUNING.min_distance,
+        collision_detection_distance=TUNING.detection_distance,
+    )
+    rule = RowRule(TUNING)
+    compared = inside = 0
+    # A grid with every neighbour 2 mm apart (inside min_distance), then random layouts.
+    side = int(np.ceil(np.sqrt(k)))
+    grid = 0.1 + (2 * HULL + 0.002) * np.argwhere(np.ones((side, side)))[:k]
+    layouts = [grid] + [
+        random_layout(rng, k, 1.5 * np.sqrt(k) * (2 * HULL + gap), gap) for gap in (0.003, 0.02)
+    ]
+    for p in layouts:
+        problem.q[problem.qpos_adr] = p
+        problem.configuration.update(problem.q)
+        expected = _minks_rows(minks, problem.configuration)
+        constraint = ours.compute_qp_inequalities(problem.configuration, TUNING.dt)
+        pairs = ours.candidates(problem.configuration.data)
+        got = {}
+        if constraint.G is not None:
+            assert constraint.h is not None
+            # The rows follow the candidates in range, in order; map them back to geom pairs.
+            distance = np.linalg.norm(p[pairs[:, 1]] - p[pairs[:, 0]], axis=1) - 2 * HULL
+            in_range = pairs[distance < TUNING.detection_distance]
+            assert len(in_range) == len(constraint.h)
+            got = {
+                (hulls[a], hulls[b]): (constraint.G[r], constraint.h[r])
+                for r, (a, b) in enumerate(in_range)
+            }
+        assert got.keys() == expected.keys()
+        for key, (row, bound) in got.items():
+            np.testing.assert_array_equal(row, expected[key][0])
+            gap_here = np.linalg.norm(np.subtract(*p[[hulls.index(g) for g in key]])) - 2 * HULL
+            if gap_here < TUNING.min_distance:
+                inside += 1
+                assert bound == pytest.approx(float(rule.room(gap_here)), abs=1e-12)
+                assert expected[key][1] == 0.0
+            else:
+                assert bound == expected[key][1]
+            compared += 1
+    assert compared > 0 and inside > 0

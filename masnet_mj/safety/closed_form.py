@@ -15,11 +15,7 @@ import mujoco
 import numpy as np
 
 from masnet_mj.safety.rows import PairGeometry, RowRule
-from masnet_mj.safety.separable_scene import (
-    collision_pairs,
-    hulls_are_matching_spheres,
-    kinematics_separate,
-)
+from masnet_mj.safety.separable_scene import collision_pairs, scene_separates
 from masnet_mj.safety.tuning import Tuning
 
 #: solve_ik's Levenberg-Marquardt damping on every dof (mink's default, passed explicitly
@@ -46,11 +42,11 @@ class SeparableStep:
     (unique, the objective being strictly convex) optimum. Otherwise :meth:`solve` returns None
     and the caller solves the QP.
 
-    The rows are mink 1.3's for sphere hulls (CollisionAvoidanceLimit with mj_geomDistance):
-    for a pair (a, b) at centre distance d_c, gap d = d_c - r_a - r_b < detection distance and
-    unit normal n from a to b, n . (dq_a - dq_b) <= gain (d - min_distance) / dt, negative
-    within min_distance where mink's own bound is 0 (``ik_problem.SeparatingCollisionLimit``).
-    Pairs out of range have no row.
+    The rows are :mod:`~masnet_mj.safety.rows`' (the whole-scene QP's, from mj_geomDistance,
+    :class:`~masnet_mj.safety.row_limit.HullPairsLimit`): for a pair (a, b) at centre distance
+    d_c, gap d = d_c - r_a - r_b < detection distance and unit normal n from a to b,
+    n . (dq_a - dq_b) <= gain (d - min_distance) / dt, negative within min_distance. Pairs out of
+    range have no row.
 
     Construct it with :meth:`build`, which checks that the scene has this shape and reads the
     arrays below from mink's own tasks and limits, so that the rows are mink's rows.
@@ -129,9 +125,7 @@ class SeparableStep:
         site_ids: Sequence[int],
         hull_geoms: np.ndarray,
         tasks: Sequence[mink.FrameTask],
-        limits: tuple[
-            mink.ConfigurationLimit, mink.VelocityLimit, mink.CollisionAvoidanceLimit | None
-        ],
+        limits: tuple[mink.ConfigurationLimit, mink.VelocityLimit, mink.Limit | None],
         tuning: Tuning,
     ) -> SeparableStep | None:
         """The closed form of mink's QP over these tasks and limits, or None if it does not apply.
@@ -150,17 +144,23 @@ class SeparableStep:
             site_ids: Each robot's centre site id, in robot order.
             hull_geoms: Collision geom id of each robot's hull. Shape (n,) int.
             tasks: The robots' FrameTasks, in robot order.
-            limits: The QP's ConfigurationLimit, VelocityLimit and CollisionAvoidanceLimit
-                (None for a single robot).
+            limits: The QP's ConfigurationLimit, VelocityLimit and collision limit (a
+                :class:`~masnet_mj.safety.row_limit.HullPairsLimit`, or None: no pairs, for a
+                single robot or a grouped layer).
             tuning: The gains the limits were built with.
         """
         configuration_limit, velocity_limit, collision_limit = limits
         hulls = np.asarray(hull_geoms, dtype=int)
-        if not (
-            kinematics_separate(model, data, dof_adr, site_ids)
-            and all(task.lm_damping == 0.0 for task in tasks)
-            and configuration_limit.gain == tuning.configuration_gain
-            and hulls_are_matching_spheres(model, data, qpos_adr, hulls)
+        if not scene_separates(
+            model,
+            data,
+            qpos_adr=qpos_adr,
+            dof_adr=dof_adr,
+            site_ids=site_ids,
+            hull_geoms=hulls,
+            tasks=tasks,
+            configuration_limit=configuration_limit,
+            tuning=tuning,
         ):
             return None
         rows = collision_pairs(model, hulls, collision_limit, tuning)

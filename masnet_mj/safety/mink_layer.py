@@ -22,7 +22,8 @@ from masnet_mj.naming import robot_prefix
 from masnet_mj.safety.base import Reference, ReferenceFilter, hold
 from masnet_mj.safety.closed_form import SeparableStep
 from masnet_mj.safety.grouped import GroupedSolver
-from masnet_mj.safety.ik_problem import SOLVER, ActivePairs, IkProblem
+from masnet_mj.safety.ik_problem import SOLVER, IkProblem
+from masnet_mj.safety.row_limit import HullPairsLimit
 from masnet_mj.safety.split import SplitSolver
 from masnet_mj.safety.tuning import derive_tuning
 
@@ -40,8 +41,9 @@ class MinkSafety(ReferenceFilter):
     robots have no orientation degree of freedom). The limits are a
     :class:`mink.ConfigurationLimit` (the slide-joint ranges, which are the arena shrunk by the
     hull radius), a :class:`mink.VelocityLimit` (``max_speed`` on each slide joint) and a
-    :class:`mink.CollisionAvoidanceLimit` over every robot-robot pair of hulls, which keeps
-    ``min_distance`` between hull surfaces (see :mod:`~masnet_mj.safety.ik_problem`). The QP
+    collision limit over the robot-robot pairs of hulls in reach, which keeps ``min_distance``
+    between hull surfaces (:class:`~masnet_mj.safety.row_limit.HullPairsLimit`: mink's rows,
+    with the one change of :mod:`~masnet_mj.safety.rows`). The QP
     gives a velocity v over one control period dt; the reference is r = p + v dt with reference
     velocity v.
 
@@ -56,7 +58,8 @@ class MinkSafety(ReferenceFilter):
       is solved apart, with the same tasks and limits, until no row between two groups binds
       (:mod:`~masnet_mj.safety.groups` says why that is the whole-scene QP's optimum). A group's
       QP is mink's over a scene of just its robots, built in numpy from the closed form's arrays
-      (which are read from mink's tasks and limits) and handed to daqp directly
+      (which are read from mink's tasks and limits; its rows are :mod:`~masnet_mj.safety.rows`')
+      and handed to daqp directly
       (:class:`~masnet_mj.safety.group_qp.GroupQp`; sparse above 50 robots). Since any
       partition is a valid start, a tick starts from groups remembered from the last ticks'
       tight rows, solved before any row between groups is checked: that keeps groups near the
@@ -128,9 +131,8 @@ class MinkSafety(ReferenceFilter):
         self.qpos_adr = np.asarray(qpos_adr)
         self.dof_adr = np.asarray(dof_adr)
         self._model = model
-        #: The whole-scene problem. The grouped path does not use its collision limit (one
-        #: candidate pair per two robots, seconds to build at 1000 robots): it is built only
-        #: when the whole-scene QP may run (see :attr:`grouped`).
+        #: The whole-scene problem; its collision limit is added when the whole-scene QP may
+        #: run (see :attr:`grouped`).
         self.scene = IkProblem(
             model,
             self.qpos_adr,
@@ -138,7 +140,7 @@ class MinkSafety(ReferenceFilter):
             sites,
             hull_geoms,
             self.tuning,
-            collision=not grouped,
+            collision=False,
         )
         #: Whether :meth:`filter` tries the closed form before the whole-scene QP.
         self.fast_path = fast_path
@@ -148,6 +150,11 @@ class MinkSafety(ReferenceFilter):
         # Robots removed from the scene by a fault, and those that coast (None: none; drive()).
         self._removed = np.zeros(len(self.qpos_adr), dtype=bool)
         self._coasting: np.ndarray | None = None
+        #: The whole-scene QP's collision rows (built with it; see :attr:`grouped`).
+        self.collision = HullPairsLimit(model, self._hull_geoms, self.tuning)
+        self.collision.removed = self._removed  # the same array: remove() and reset()
+        if not grouped:
+            self._add_collision_limit()
         self._build_closed_form()
         #: "joint" (the optimum of mink's QP) or "split" (:mod:`~masnet_mj.safety.split`).
         self.coupling = _checked_coupling(coupling, self._groups is not None)
@@ -170,9 +177,14 @@ class MinkSafety(ReferenceFilter):
     def grouped(self, value: bool) -> None:
         self._grouped = value and self._groups is not None
         if not self._grouped and self.scene.built_limits[2] is None and len(self.qpos_adr) > 1:
-            self.scene.add_collision_limit(self._model, self._hull_geoms, self.tuning)
+            self._add_collision_limit()
             self._build_closed_form()
             self._drop_pairs()
+
+    def _add_collision_limit(self) -> None:
+        """The whole-scene QP's collision limit (for two robots or more)."""
+        if len(self.qpos_adr) > 1:
+            self.scene.set_collision_limit(self.collision)
 
     def _build_closed_form(self) -> None:
         """The closed form over the scene's tasks and limits (its pairs are the collision
@@ -294,11 +306,7 @@ class MinkSafety(ReferenceFilter):
         self._drop_pairs()
 
     def _drop_pairs(self) -> None:
-        collision = self.scene.limits[-1]
-        if isinstance(collision, ActivePairs):
-            collision.dropped[:] = False
-            for geom in self._hull_geoms[self._removed]:
-                collision.drop_geom(int(geom))
+        # (The collision limit reads self._removed itself.)
         if self._separable is not None and self._all_pairs is not None:
             first, second, radius_sum = self._all_pairs
             kept = ~(self._removed[first] | self._removed[second])

@@ -7,16 +7,21 @@ displacements dq = v dt over a control period:
 
 n_ab the unit vector from a's centre to b's, gap_ab the distance between the hull surfaces.
 It is mink 1.3's CollisionAvoidanceLimit row for sphere hulls, except within min_distance
-(0 <= gap < min_distance), where mink's bound is 0 and this one negative: the pair must part
-(:class:`~masnet_mj.safety.ik_problem.SeparatingCollisionLimit` says why). Overlapping hulls
+(0 <= gap < min_distance), where mink's bound is 0 and this one negative: the pair must part.
+Why: the PD law follows a reference r = p + v dt at the steady velocity v (1 + kp g dt / kd),
+and g is the policy's gain per robot (the encroach gain differs), so two robots held at zero
+relative normal velocity by a bound of 0 drift together at a fraction of their speed, and touch
+in a crowd that pushes one along ahead of another (docs/safety.md). Overlapping hulls
 (gap < 0) have the bound 0, as mink's.
 
 :class:`RowRule` is the bound; :class:`PairGeometry` the offsets, centre distances and gaps of a
 set of pairs, measured once per tick and read by every test and row built from them: the
 closed form's check (:mod:`~masnet_mj.safety.closed_form`), the grouped path's
 (:mod:`~masnet_mj.safety.grouped`), its group QPs (:mod:`~masnet_mj.safety.group_qp`) and the
-split coupling (:mod:`~masnet_mj.safety.split`); mink's own rows are checked against them
-(tests/test_safety_closed_form.py, tests/test_group_qp.py).
+split coupling (:mod:`~masnet_mj.safety.split`). The whole-scene QP's rows
+(:class:`~masnet_mj.safety.row_limit.HullPairsLimit`) are measured by MuJoCo, as mink's, with
+this bound within min_distance; tests/test_safety_rows.py checks the two against each other and
+against mink's own limit.
 
 Plain numpy: neither mujoco nor mink is imported here.
 """

@@ -1,19 +1,17 @@
 """Whether a mink scene has the shape :class:`~masnet_mj.safety.closed_form.SeparableStep`
-solves in closed form, and mink's collision pairs as robot indices; read once, at build.
+solves in closed form, and the collision limit's pairs as robot indices; read once, at build.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
+import mink
 import mujoco
 import numpy as np
 
+from masnet_mj.safety.row_limit import HullPairsLimit
 from masnet_mj.safety.tuning import Tuning
-
-if TYPE_CHECKING:  # mink's types only: the modules that run mink are closed_form's users
-    import mink
 
 
 def kinematics_separate(
@@ -51,33 +49,57 @@ def hulls_are_matching_spheres(
     return bool(np.all(hull_centre_offset == hull_centre_offset[0]))
 
 
+def scene_separates(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    *,
+    qpos_adr: np.ndarray,
+    dof_adr: np.ndarray,
+    site_ids: Sequence[int],
+    hull_geoms: np.ndarray,
+    tasks: Sequence[mink.FrameTask],
+    configuration_limit: mink.ConfigurationLimit,
+    tuning: Tuning,
+) -> bool:
+    """Whether the scene has the closed form's shape (:meth:`SeparableStep.build`): slide
+    joints only, each centre site moving with its own two joints in a world-aligned frame,
+    tasks without LM damping, the joint ranges' gain ``tuning``'s, matching sphere hulls. Then
+    a collision row is a function of two centres alone (:mod:`~masnet_mj.safety.rows`), and
+    the numpy rows of :mod:`~masnet_mj.safety.rows` are the QP's.
+
+    Args: as :meth:`SeparableStep.build`'s; ``data`` with kinematics computed.
+    """
+    return (
+        kinematics_separate(model, data, dof_adr, site_ids)
+        and all(task.lm_damping == 0.0 for task in tasks)
+        and configuration_limit.gain == tuning.configuration_gain
+        and hulls_are_matching_spheres(model, data, qpos_adr, np.asarray(hull_geoms, dtype=int))
+    )
+
+
 def collision_pairs(
     model: mujoco.MjModel,
     hulls: np.ndarray,
-    collision_limit: mink.CollisionAvoidanceLimit | None,
+    collision_limit: mink.Limit | None,
     tuning: Tuning,
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """mink's collision pairs as robot indices, shape (m, 2) int, and their radius sums, shape
-    (m,) [m]; None when mink's rows are not the ones :meth:`SeparableStep.solve` evaluates."""
-    if collision_limit is None:  # a single robot: no pairs, no rows
+    """The collision limit's pairs as robot indices, shape (m, 2) int, and their radius sums,
+    shape (m,) [m]; None when its rows are not the ones :meth:`SeparableStep.solve` evaluates.
+
+    None for no limit (a single robot, or a grouped layer, whose pairs are each tick's): no
+    pairs. A :class:`~masnet_mj.safety.row_limit.HullPairsLimit` over these hulls with these
+    gains: every pair (i < j) of robots.
+    """
+    if collision_limit is None:
         return np.zeros((0, 2), dtype=int), np.zeros(0)
-    if (
-        collision_limit.gain != tuning.collision_gain
-        or collision_limit.collision_detection_distance != tuning.detection_distance
-        or collision_limit.minimum_distance_from_collisions != tuning.min_distance
-        or collision_limit.bound_relaxation != 0.0
-        # rows that separate within the minimum distance (ik_problem.SeparatingCollisionLimit)
-        or not getattr(collision_limit, "separates_within_min_distance", False)
+    if not (
+        isinstance(collision_limit, HullPairsLimit)
+        and np.array_equal(collision_limit.hulls, hulls)
+        and collision_limit.gain == tuning.collision_gain
+        and collision_limit.min_distance == tuning.min_distance
+        and collision_limit.detection_distance == tuning.detection_distance
     ):
         return None
-    robot_of_geom = {int(g): i for i, g in enumerate(hulls)}
-    # mink's own pair list, in its (lower geom id, higher geom id) order, so that the rows are
-    # its rows; a pair with a non-hull geom would have rows this does not know.
-    geom_pairs = collision_limit.geom_id_pairs
-    if any(a not in robot_of_geom or b not in robot_of_geom for a, b in geom_pairs):
-        return None
-    pairs = np.array(
-        [(robot_of_geom[a], robot_of_geom[b]) for a, b in geom_pairs], dtype=int
-    ).reshape(-1, 2)
     radius = model.geom_size[hulls, 0]
-    return pairs, radius[pairs[:, 0]] + radius[pairs[:, 1]]
+    first, second = np.triu_indices(len(hulls), 1)
+    return np.column_stack([first, second]), radius[first] + radius[second]
