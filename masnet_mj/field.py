@@ -5,6 +5,8 @@ Plain numpy; positions are in arena coordinates [m] on the unit square V = (0, 1
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 
@@ -79,3 +81,21 @@ def sensor_readings(
             raise ValueError("noise_std > 0 needs an rng")
         values = values + rng.normal(0.0, noise_std, size=values.shape)
     return threshold(values, s0)
+
+
+class FieldSnapshot(NamedTuple):
+    """The gas density phi as it stands, for observers that draw it.
+
+    Attributes:
+        sources: Plume centres mu_j. Shape (s, 2) [m].
+        amplitudes: A_j. Shape (s,) [density].
+        decays: k_j. Shape (s,) [1/m^2].
+    """
+
+    sources: np.ndarray
+    amplitudes: np.ndarray
+    decays: np.ndarray
+
+    def sample(self, points: np.ndarray) -> np.ndarray:
+        """phi at points, before the sensors' threshold. Shape (k, 2) [m] -> (k,) [density]."""
+        return density(points, self.sources, self.amplitudes, self.decays)

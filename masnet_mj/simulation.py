@@ -47,6 +47,7 @@ from masnet_mj.series import SeriesAccumulator
 from masnet_mj.sources import SourceMotion, make_source_motion
 from masnet_mj.stopping import StopRequest
 from masnet_mj.tick import Meter, RunInfo, TickState
+from masnet_mj.voronoi import DeferredCells
 from masnet_mj.voronoi_ridges import RidgeMemo
 from masnet_mj.world import World
 
@@ -399,7 +400,11 @@ class Simulation:
             robot_contacts=world.contact_count,
             field=self.field_model.snapshot(sources, tick),
             arena_size=self.scenario.arena_size,
-            policy_cells=decision.cells,
+            policy_cells=(
+                DeferredCells(positions, self.scenario.arena_size, episode.ridges)
+                if decision.cells is None
+                else decision.cells
+            ),
             extra=self.field_model.extra(),
             working=None if episode.faults is None else episode.faults.working.copy(),
             ridges=episode.ridges,

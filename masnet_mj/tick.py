@@ -10,19 +10,17 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
-from masnet_mj.field import density
-from masnet_mj.partition import Partition
 from masnet_mj.policies.targets import MODE_ENCROACH, Targets
-from masnet_mj.voronoi import VoronoiDiagram
-from masnet_mj.voronoi_ridges import RidgeMemo
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # annotations only: the tick's state reaches no geometry at run time
+    from masnet_mj.partition import Partition
     from masnet_mj.safety import Reference
     from masnet_mj.scenario import Scenario
+    from masnet_mj.voronoi_ridges import RidgeMemo
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,24 +73,6 @@ class Meter(Protocol):
         ...
 
 
-class FieldSnapshot(NamedTuple):
-    """The gas density phi as it stands, for observers that draw it.
-
-    Attributes:
-        sources: Plume centres mu_j. Shape (s, 2) [m].
-        amplitudes: A_j. Shape (s,) [density].
-        decays: k_j. Shape (s,) [1/m^2].
-    """
-
-    sources: np.ndarray
-    amplitudes: np.ndarray
-    decays: np.ndarray
-
-    def sample(self, points: np.ndarray) -> np.ndarray:
-        """phi at points, before the sensors' threshold. Shape (k, 2) [m] -> (k,) [density]."""
-        return density(points, self.sources, self.amplitudes, self.decays)
-
-
 @dataclass(frozen=True, eq=False)
 class TickState:
     """Everything one tick measured and decided. Arrays must not be modified.
@@ -116,11 +96,12 @@ class TickState:
         robot_contacts: Robot-robot contacts summed over all physics steps so far.
         field: The density, on the first tick and whenever it changed since the last; else
             None.
-        policy_cells: The cells the policy computed (:attr:`Decision.cells`); read
-            :attr:`cells`.
+        policy_cells: The cells the robots serve, as the loop hands them on: the policy's own
+            (:attr:`Decision.cells`) or the exact Voronoi cells, built when first read
+            (:class:`~masnet_mj.voronoi.DeferredCells`); read :attr:`cells`. None: none.
         ridges: The run's memo of the robots' Voronoi ridges
-            (:class:`~masnet_mj.voronoi_ridges.RidgeMemo`), which :attr:`cells` reads when the
-            policy has none of its own; None: compute.
+            (:class:`~masnet_mj.voronoi_ridges.RidgeMemo`), shared by the tick's readers of
+            the same positions; None: none.
     """
 
     tick: int
@@ -148,76 +129,22 @@ class TickState:
     working: np.ndarray | None = None
     ridges: RidgeMemo | None = None
 
-    def __init__(
-        self,
-        tick: int,
-        time: float,
-        final: bool,
-        positions: np.ndarray,
-        velocities: np.ndarray,
-        sources: np.ndarray,
-        readings: np.ndarray,
-        partition: Partition,
-        targets: Targets,
-        reference: Reference,
-        temporary_links: np.ndarray,
-        h1: float,
-        h2: float,
-        mean_centroid_distance: float,
-        min_pair_distance: float,
-        robot_contacts: int,
-        field: DensitySample | None,
-        arena_size: float,
-        policy_cells: Sequence[np.ndarray] | None = None,
-        extra: dict[str, float] | None = None,
-        working: np.ndarray | None = None,
-        ridges: RidgeMemo | None = None,
-    ) -> None:
-        # The dataclass's own __init__ (which dataclass keeps this one in place of) sets the
-        # 22 fields one frozen-bypassing __setattr__ at a time; one dict update, every tick, is
-        # the same instance at a third of the cost. extra=None is the default_factory's {}.
-        self.__dict__.update(
-            tick=tick,
-            time=time,
-            final=final,
-            positions=positions,
-            velocities=velocities,
-            sources=sources,
-            readings=readings,
-            partition=partition,
-            targets=targets,
-            reference=reference,
-            temporary_links=temporary_links,
-            h1=h1,
-            h2=h2,
-            mean_centroid_distance=mean_centroid_distance,
-            min_pair_distance=min_pair_distance,
-            robot_contacts=robot_contacts,
-            field=field,
-            arena_size=arena_size,
-            policy_cells=policy_cells,
-            extra={} if extra is None else extra,
-            working=working,
-            ridges=ridges,
-        )
-
     @cached_property
     def cells(self) -> list[np.ndarray] | None:
         """The cells the robots serve, clipped to the arena, each shape (k, 2) [m]: the exact
         Voronoi cells, or a policy's own (``power-equitable``: its power cells, an empty one
         shape (0, 2)).
 
-        The policy's own when it has them (built now from its diagram if it handed on
-        :class:`~masnet_mj.voronoi.LazyCells`: one qhull call per tick), else computed on first
-        access (:attr:`~masnet_mj.voronoi.VoronoiDiagram.cells`: up to 50 robots
+        Built on first access from :attr:`policy_cells` (one qhull call per tick where they are
+        deferred: :attr:`~masnet_mj.voronoi.VoronoiDiagram.cells`, up to 50 robots
         :func:`~masnet_mj.voronoi.bounded_voronoi`'s to the bit, above it cut from the arena);
-        None if qhull fails on the positions.
+        None if there are none, or qhull fails on the positions.
         """
-        if self.policy_cells is not None:
-            return list(self.policy_cells)
+        if self.policy_cells is None:
+            return None
         try:
-            return VoronoiDiagram(self.positions, self.arena_size, memo=self.ridges).cells
-        except ValueError:
+            return list(self.policy_cells)
+        except ValueError:  # qhull failed (coincident robots): no cells to show
             return None
 
     def with_decision(self, targets: Targets, reference: Reference) -> TickState:

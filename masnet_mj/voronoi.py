@@ -170,6 +170,42 @@ class LazyCells(Sequence[np.ndarray]):
         return iter(self._diagram.cells)
 
 
+class DeferredCells(Sequence[np.ndarray]):
+    """The exact Voronoi cells of ``points`` in the square, diagram and all built when first
+    read (:attr:`VoronoiDiagram.cells`); the tick's state holds these where the policy computed
+    no cells, so that a run nobody draws builds none.
+
+    Args:
+        points: Generators. Shape (n, 2) [m].
+        size: Side of the square [m].
+        memo: The run's memo of the plain ridges (see :class:`VoronoiDiagram`), or None.
+
+    Reading them raises ValueError if qhull fails (coincident generators).
+    """
+
+    def __init__(self, points: np.ndarray, size: float, memo: RidgeMemo | None = None) -> None:
+        self._points, self._size, self._memo = points, size, memo
+
+    @cached_property
+    def _cells(self) -> list[np.ndarray]:
+        return VoronoiDiagram(self._points, self._size, memo=self._memo).cells
+
+    def __len__(self) -> int:
+        return len(self._points)
+
+    @overload
+    def __getitem__(self, index: int) -> np.ndarray: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> list[np.ndarray]: ...
+
+    def __getitem__(self, index: int | slice) -> np.ndarray | list[np.ndarray]:
+        return self._cells[index]
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        return iter(self._cells)
+
+
 def _plain_ridges(points: np.ndarray, size: float, memo: RidgeMemo | None) -> Ridges | None:
     """The generators' own ridges as far as 2 ``size`` (the memo's, if given; a disk holding
     the square), or None where qhull fails on them."""

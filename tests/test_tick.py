@@ -1,4 +1,4 @@
-"""TickState's own __init__ is the dataclass's: every field, its defaults, still frozen."""
+"""TickState's __init__ is the dataclass's: every field, its defaults, frozen; cells deferred."""
 
 from __future__ import annotations
 
@@ -9,6 +9,19 @@ import numpy as np
 import pytest
 
 from masnet_mj.tick import TickState
+from masnet_mj.voronoi import DeferredCells
+
+
+def polygon_area(points: np.ndarray) -> float:
+    x, y = points[:, 0], points[:, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+class _QhullFails(list):
+    """Cells whose building fails, as DeferredCells' do where qhull fails."""
+
+    def __iter__(self):  # type: ignore[no-untyped-def]
+        raise ValueError("QH6154 qhull precision error")
 
 
 def _state(**changes: object) -> TickState:
@@ -23,17 +36,11 @@ def _state(**changes: object) -> TickState:
     return TickState(**values)  # type: ignore[arg-type]
 
 
-def test_init_takes_every_field_in_order_with_its_default() -> None:
-    parameters = list(inspect.signature(TickState.__init__).parameters.values())[1:]
-    fields = dataclasses.fields(TickState)
-    assert [p.name for p in parameters] == [f.name for f in fields]
-    for p, f in zip(parameters, fields, strict=True):
-        if f.default is not dataclasses.MISSING:
-            assert p.default is f.default
-        elif f.default_factory is not dataclasses.MISSING:
-            assert p.default is None  # extra: None stands for the factory's {}
-        else:
-            assert p.default is inspect.Parameter.empty
+def test_init_is_the_dataclasses_own() -> None:
+    # dataclass writes its __init__ with exec: no hand-written one to keep in step.
+    assert TickState.__init__.__code__.co_filename == "<string>"
+    parameters = list(inspect.signature(TickState.__init__).parameters)[1:]
+    assert parameters == [f.name for f in dataclasses.fields(TickState)]
 
 
 def test_every_field_is_set_and_the_state_stays_frozen() -> None:
@@ -47,18 +54,26 @@ def test_every_field_is_set_and_the_state_stays_frozen() -> None:
         state.h1 = 0.0  # type: ignore[misc]
     again = dataclasses.replace(state, h1=2.0, extra={"gas_remaining": 1.0})
     assert again.h1 == 2.0 and again.extra == {"gas_remaining": 1.0} and again.h2 == state.h2
-    assert len(state.cells or []) == 2  # cached_property still has the instance dict
+    assert state.cells is None  # no cells handed on
+    deferred = _state(policy_cells=DeferredCells(state.positions, 1.0))
+    cells = deferred.cells  # built on first access (cached_property has the instance dict)
+    assert cells is not None and len(cells) == 2
+    # Two robots: each cell is its half of the square, split at x + y = 1.
+    assert all(abs(polygon_area(c) - 0.5) < 1e-12 for c in cells)
+    assert _state(policy_cells=_QhullFails()).cells is None  # no cells, no error
 
 
-def test_cells_without_the_policys_are_the_arenas_voronoi_cells_at_any_size() -> None:
-    # No policy cells: up to 50 robots bounded_voronoi's to the bit, above it cut from the
-    # arena by the plain diagram (equal within rounding).
+def test_deferred_cells_are_the_arenas_voronoi_cells_at_any_size() -> None:
+    # The loop's cells where the policy has none (DeferredCells): up to 50 robots
+    # bounded_voronoi's to the bit, above it cut from the arena by the plain diagram (equal
+    # within rounding).
     from masnet_mj.voronoi import bounded_voronoi
 
     rng = np.random.default_rng(2)
     for n, size in ((12, 1.0), (80, 2.0)):
         positions = rng.uniform(0.01, 0.99 * size, (n, 2))
-        cells = _state(positions=positions, arena_size=size).cells
+        deferred = DeferredCells(positions, size)
+        cells = _state(positions=positions, arena_size=size, policy_cells=deferred).cells
         reference = bounded_voronoi(positions, size).cells
         assert cells is not None and len(cells) == n
         for got, expected in zip(cells, reference, strict=True):
@@ -71,7 +86,7 @@ def test_cells_without_the_policys_are_the_arenas_voronoi_cells_at_any_size() ->
     # Two robots at one point: qhull drops one from the plain diagram, so the mirror's cells.
     positions = rng.uniform(0.01, 0.99, (60, 2))
     positions[1] = positions[0]
-    cells = _state(positions=positions).cells
+    cells = _state(positions=positions, policy_cells=DeferredCells(positions, 1.0)).cells
     assert cells is not None
     for got, expected in zip(cells, bounded_voronoi(positions, 1.0).cells, strict=True):
         np.testing.assert_array_equal(got, expected)
@@ -91,8 +106,10 @@ def test_cells_read_the_runs_memo_and_equal_the_cells_without_it() -> None:
         return handed[-1]
 
     memo.ridges = counted  # type: ignore[method-assign]
-    through = _state(positions=positions, arena_size=2.0, ridges=memo).cells
-    plain = _state(positions=positions, arena_size=2.0).cells
+    through = _state(
+        positions=positions, arena_size=2.0, policy_cells=DeferredCells(positions, 2.0, memo)
+    ).cells
+    plain = _state(positions=positions, policy_cells=DeferredCells(positions, 2.0)).cells
     assert through is not None and plain is not None and len(through) == 80
     for a, b in zip(through, plain, strict=True):
         np.testing.assert_array_equal(a, b)

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from masnet_mj.field import sensor_readings
+from masnet_mj.field import FieldSnapshot, sensor_readings
 from masnet_mj.fields.base import DensitySample, FieldModel
-from masnet_mj.tick import FieldSnapshot
 
 
 class AnalyticField(FieldModel):

@@ -100,9 +100,9 @@ class GroupedSolver:
         """
         separable, n = self.separable, len(positions)
         step, trusted = separable.steps(positions, targets, alpha)
-        step, fixed = self._coasting(positions, step, coasting, coast)
+        step, fixed = self.coasting_steps(positions, step, coasting, coast)
         v = step / self.dt
-        pairs = self._pairs(positions, removed, coasting)
+        pairs = self.pairs_in_reach(positions, removed, coasting)
         first, second = pairs[:, 0], pairs[:, 1]
         # Every pair within reach, measured once for the tick (:mod:`~masnet_mj.safety.rows`).
         measured = self.measure(positions, pairs)
@@ -127,7 +127,7 @@ class GroupedSolver:
             for members, inside in zip(
                 members_by_group(labels, groups), pairs_by_group(labels, pairs, groups), strict=True
             ):
-                v[members], held[members] = self._solve_group(
+                v[members], held[members] = self.solve_group(
                     members, inside, positions, targets, alpha, fixed
                 )
                 step[members] = np.where(held[members, None], 0.0, v[members] * self.dt)
@@ -192,7 +192,7 @@ class GroupedSolver:
         alone = np.repeat([1, 0], [len(tight), len(joined)])
         self.seeds.remember(both, np.where(near, SEED_TICKS, alone))
 
-    def _pairs(
+    def pairs_in_reach(
         self, positions: np.ndarray, removed: np.ndarray, coasting: np.ndarray | None
     ) -> np.ndarray:
         """The pairs within reach that may have a row, shape (m, 2) int: none with a removed
@@ -204,7 +204,7 @@ class GroupedSolver:
             pairs = pairs[~coasting[pairs].all(axis=1)]
         return pairs
 
-    def _coasting(
+    def coasting_steps(
         self,
         positions: np.ndarray,
         step: np.ndarray,
@@ -224,7 +224,7 @@ class GroupedSolver:
         fixed = np.where(coasting[:, None], given, np.nan)
         return np.where(coasting[:, None], fixed, step), fixed
 
-    def _solve_group(
+    def solve_group(
         self,
         members: np.ndarray,
         pairs: np.ndarray,

@@ -96,11 +96,11 @@ class SplitSolver:
         bool. The arguments are :meth:`GroupedSolver.solve`'s."""
         grouped, separable, n = self.grouped, self.separable, len(positions)
         step, trusted = separable.steps(positions, targets, alpha)
-        step, fixed = grouped._coasting(positions, step, coasting, coast)
+        step, fixed = grouped.coasting_steps(positions, step, coasting, coast)
         intent = step.copy()  # the closed form's steps: what each robot would do alone
         steered = np.ones(n, dtype=bool) if coasting is None else ~coasting
         pairs, normal, bound = grouped.qp.pair_rows(
-            grouped._pairs(positions, removed, coasting), positions
+            grouped.pairs_in_reach(positions, removed, coasting), positions
         )
         # A robot whose closed form cannot be trusted (non-finite input, empty box) is held.
         held = ~trusted & steered
@@ -199,7 +199,7 @@ class SplitSolver:
             ring = group[~chosen[group]]
             given[ring] = np.where(np.isnan(given[ring]), step[ring], given[ring])
             self.joint_solves += 1
-            v, failed = self.grouped._solve_group(group, rows, positions, targets, alpha, given)
+            v, failed = self.grouped.solve_group(group, rows, positions, targets, alpha, given)
             step[members] = 0.0 if failed else v[chosen[group]] * self.separable.dt
             held[members] = failed
             given[ring] = np.nan if fixed is None else fixed[ring]
