@@ -8,7 +8,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import matplotlib
 import numpy as np
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
 from masnet_mj.plots import style
@@ -38,16 +41,68 @@ def objectives_figure(run: RunData) -> Figure:
     return fig
 
 
+def robot_colours(n: int) -> list[tuple[float, float, float, float]]:
+    """``n`` distinct RGBA colours, one per robot: tab10 up to 10 robots, tab20 up to 20,
+    else ``n`` evenly spaced points of the ``turbo`` map (distinct, but read by a colour bar)."""
+    if n <= 10:
+        return [matplotlib.colormaps["tab10"](k) for k in range(n)]
+    if n <= 20:
+        # The dark ten first, then their light partners: robot 10 is not robot 0's blue.
+        order = [*range(0, 20, 2), *range(1, 20, 2)]
+        return [matplotlib.colormaps["tab20"](order[k]) for k in range(n)]
+    # Interpolated between the map's 256 entries: sampled directly, 1000 robots would share
+    # 256 colours.
+    table = matplotlib.colormaps["turbo"](np.arange(256))
+    x = np.linspace(0.0, 255.0, n)
+    rgba = np.column_stack([np.interp(x, np.arange(256), table[:, c]) for c in range(4)])
+    return [(r, g, b, a) for r, g, b, a in rgba]
+
+
+#: Above this many robots the workloads get a colour bar of robot ids instead of a legend.
+LEGEND_LIMIT = 20
+
+
 def workloads_figure(run: RunData) -> Figure:
-    """Each robot's workload (sensed density in its cell) against time."""
+    """Each robot's workload (sensed density in its cell) against time, on a log axis.
+
+    Workloads span decades (an idle robot has a thousandth of the busiest one's), which a
+    linear axis squashes at 0. Where some workload is exactly 0 (a cleaned gas, an empty
+    cell), the axis is symmetric-log: linear below the smallest positive workload, so zeros
+    are drawn on the axis's floor rather than left out.
+    """
     fig, (ax,) = style.new_figure(style.PANEL)
     t, loads = run.metrics["t"], run.workloads()
-    for i in range(loads.shape[1]):
-        ax.plot(t, loads[:, i], lw=1.0, label=f"robot {i}")
+    n = loads.shape[1]
+    colours = robot_colours(n)
+    crowd = n > LEGEND_LIMIT
+    for i in range(n):
+        # Robots 10-19 of up to 20 dashed as well: a second cue beside the lighter colour.
+        ls = "--" if 10 <= i and not crowd else "-"
+        alpha = 0.5 if crowd else 1.0
+        ax.plot(t, loads[:, i], lw=1.0, color=colours[i], ls=ls, alpha=alpha, label=f"robot {i}")
+    if crowd:
+        ax.plot(t, np.nanmedian(loads, axis=1), color="k", lw=2.0, label="median")
+    positive = loads[np.isfinite(loads) & (loads > 0)]
+    if len(positive) and np.nanmin(loads) <= 0:
+        # Linear from 0 to the decade below the smallest positive workload, log above.
+        floor = 10.0 ** np.floor(np.log10(positive.min()))
+        ax.set_yscale("symlog", linthresh=floor, linscale=0.5)
+        scale = f" (linear below {floor:.0e})"
+    elif len(positive):
+        ax.set_yscale("log")
+        scale = ""
+    else:
+        scale = " (all zero)"
     ax.set_xlabel(TIME_LABEL)
-    ax.set_ylabel("workload [density · m²]")
+    ax.set_ylabel(f"workload [density · m²]{scale}")
     ax.set_title(f"Workloads: {run.label}")
-    ax.legend(ncol=4 if loads.shape[1] > 8 else 2, loc="upper right", fontsize=7)
+    if crowd:
+        ax.legend(handles=ax.get_lines()[-1:], loc="lower right", fontsize=7)
+        mappable = ScalarMappable(Normalize(-0.5, n - 0.5), matplotlib.colormaps["turbo"])
+        fig.colorbar(mappable, ax=ax, label="robot id")
+    else:
+        # Beside the panel, never over the curves.
+        fig.legend(loc="outside right upper", fontsize=7, ncols=1 if n <= 10 else 2)
     return fig
 
 
@@ -79,4 +134,10 @@ def overlay_figure(runs: Sequence[RunData]) -> Figure:
     return fig
 
 
-__all__ = ["centroid_distance_figure", "objectives_figure", "overlay_figure", "workloads_figure"]
+__all__ = [
+    "centroid_distance_figure",
+    "objectives_figure",
+    "overlay_figure",
+    "robot_colours",
+    "workloads_figure",
+]
