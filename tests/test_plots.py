@@ -148,7 +148,7 @@ def test_sweep_gets_distributions_ratios_and_grid_key(sweep, tmp_path, capsys):
 
 
 def test_quantities_of_different_units_get_a_panel_and_an_axis_each():
-    from masnet_mj.plots.sweep_figures import quantity_panels_figure
+    from masnet_mj.plots.panels import quantity_panels_figure
 
     quantities = {
         "apart [m]": [1e-4, 2e-4, 3e-4],
@@ -156,8 +156,13 @@ def test_quantities_of_different_units_get_a_panel_and_an_axis_each():
         "speed BA [m/s]": [0.007, 0.0072],
         "speed complete [m/s]": [0.016, 0.017, 0.018],
     }
-    fig = quantity_panels_figure(quantities, "C6: per-seed values", unity=False)
-    assert [ax.get_ylabel() for ax in fig.axes] == ["[m]", "wall time exact / discrete", "[m/s]"]
+    fig = quantity_panels_figure(quantities, "C6: per-seed values")
+    # Each axis names its quantity (or what its quantities share), with the unit.
+    assert [ax.get_ylabel() for ax in fig.axes] == [
+        "apart [m]",
+        "wall time exact / discrete",
+        "speed [m/s]",
+    ]
     # Metres on their own scale, not squashed under a ratio of ~30.
     assert fig.axes[0].get_ylim()[1] < 1e-3
     assert fig.axes[1].get_ylim()[0] > 1.0

@@ -32,7 +32,7 @@ def objectives_figure(run: RunData) -> Figure:
     t = run.metrics["t"]
     for ax, name, colour in ((ax1, "h1", style.H1_COLOUR), (ax2, "h2", style.H2_COLOUR)):
         ax.plot(t, _positive(run.metrics[name]), color=colour, lw=1.5)
-        ax.set_yscale("log")
+        style.log_axis(ax)
         ax.set_xlabel(TIME_LABEL)
         ax.set_ylabel(f"{name.upper()} {UNITS[name]}")
     ax1.set_title("H1: coverage objective")
@@ -89,7 +89,7 @@ def workloads_figure(run: RunData) -> Figure:
         ax.set_yscale("symlog", linthresh=floor, linscale=0.5)
         scale = f" (linear below {floor:.0e})"
     elif len(positive):
-        ax.set_yscale("log")
+        style.log_axis(ax)
         scale = ""
     else:
         scale = " (all zero)"
@@ -106,11 +106,16 @@ def workloads_figure(run: RunData) -> Figure:
     return fig
 
 
-def centroid_distance_figure(run: RunData) -> Figure:
-    """Mean distance of the robots to their cells' centroids against time, log y (Fig. 2)."""
+def centroid_distance_figure(run: RunData, criterion: style.Criterion | None = None) -> Figure:
+    """Mean distance of the robots to their cells' centroids against time, log y (Fig. 2);
+    ``criterion`` (C1's 0.01 m in the reproduction) as a dashed line, always on the axis."""
     fig, (ax,) = style.new_figure(style.PANEL)
-    ax.plot(run.metrics["t"], _positive(run.metrics["mean_centroid_distance"]), color="k")
-    ax.set_yscale("log")
+    distance = _positive(run.metrics["mean_centroid_distance"])
+    ax.plot(run.metrics["t"], distance, color="k", label="mean distance to centroid")
+    style.log_axis(ax)
+    if criterion is not None:
+        ax.axhline(criterion.value, color=style.CRITERION_COLOUR, ls="--", label=criterion.text)
+        ax.legend(loc="upper right")
     ax.set_xlabel(TIME_LABEL)
     ax.set_ylabel("mean distance to centroid [m]")
     ax.set_title(f"Convergence to the CVT: {run.label}")
@@ -125,7 +130,7 @@ def overlay_figure(runs: Sequence[RunData]) -> Figure:
         ax1.plot(t, _positive(run.metrics["h1"]), lw=1.3, label=run.label)
         ax2.plot(t, _positive(run.metrics["h2"]), lw=1.3, label=run.label)
     for ax, name in ((ax1, "h1"), (ax2, "h2")):
-        ax.set_yscale("log")
+        style.log_axis(ax)
         ax.set_xlabel(TIME_LABEL)
         ax.set_ylabel(f"{name.upper()} {UNITS[name]}")
         ax.legend(loc="upper right")

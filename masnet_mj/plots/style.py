@@ -9,7 +9,10 @@ import matplotlib
 
 matplotlib.use("Agg")  # headless: no display, no GUI toolkit
 
+from typing import Any, NamedTuple
+
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter
 
 #: Pixels per inch of PNG output.
 DPI = 120
@@ -26,6 +29,21 @@ SOURCE_COLOUR = "#d62728"
 ROBOT_COLOUR = "#111111"
 LINK_COLOUR = "#2ca02c"
 CELL_COLOUR = "#444444"
+#: The criterion lines' colour (a claim's threshold).
+CRITERION_COLOUR = "#d62728"
+
+
+class Criterion(NamedTuple):
+    """A threshold a quantity is judged against, drawn as a dashed line.
+
+    Attributes:
+        value: Where the line is, in the quantity's unit.
+        text: What it says, for the legend ("C1: < 0.01 m").
+    """
+
+    value: float
+    text: str
+
 
 # The house style, set once for the process when the plots are first imported.
 matplotlib.rcParams.update(
@@ -53,6 +71,22 @@ def new_figure(size: tuple[float, float] = PANEL, ncols: int = 1) -> tuple[Figur
     return fig, axes
 
 
+def log_axis(ax: Any) -> None:
+    """A log y axis whose tick labels are plain numbers (0.4, 0.006), not 4 × 10⁻¹."""
+    ax.set_yscale("log")
+    plain = FuncFormatter(lambda value, _: f"{value:g}")
+    ax.yaxis.set_major_formatter(plain)
+    # Minor ticks get labels only where the axis spans less than a decade (matplotlib's rule).
+    ax.yaxis.set_minor_formatter(
+        FuncFormatter(lambda value, _: f"{value:g}" if _few_decades(ax) else "")
+    )
+
+
+def _few_decades(ax: Any) -> bool:
+    low, high = ax.get_ylim()
+    return bool(low > 0 and high / low < 10)
+
+
 def save(fig: Figure, out: Path, stem: str, formats: Sequence[str] = ("png",)) -> list[Path]:
     """Write ``fig`` as ``out/stem.<format>`` for each format; returns the paths written."""
     out.mkdir(parents=True, exist_ok=True)
@@ -64,4 +98,15 @@ def save(fig: Figure, out: Path, stem: str, formats: Sequence[str] = ("png",)) -
     return paths
 
 
-__all__ = ["DPI", "FORMATS", "PANEL", "SQUARE", "WIDE", "new_figure", "save"]
+__all__ = [
+    "CRITERION_COLOUR",
+    "DPI",
+    "FORMATS",
+    "PANEL",
+    "SQUARE",
+    "WIDE",
+    "Criterion",
+    "log_axis",
+    "new_figure",
+    "save",
+]

@@ -1,17 +1,18 @@
 """Figures of a sweep: per-seed distributions (box and points) of each figure of merit per
-scenario and grid point, of the paired ratios, and each figure of merit against a grid key."""
+scenario and grid point, of the paired ratios, and each figure of merit against a grid key.
+:func:`draw_boxes` also draws the reproduction's per-claim figures
+(:mod:`masnet_mj.plots.panels`)."""
 
 from __future__ import annotations
 
 import math
-import re
 from collections import defaultdict
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter, MaxNLocator
+from matplotlib.ticker import MaxNLocator
 
 from masnet_mj.plots import style
 from masnet_mj.plots.folders import SweepData
@@ -86,67 +87,41 @@ def box_figure(
     ticks if ``integer``; metrics that are zero in every run get no axis, but the words.
     """
     fig, (ax,) = style.new_figure((max(6.4, 1.4 * len(groups) + 2), 4.4))
-    _boxes(ax, groups, unity, log, integer)
+    draw_boxes(ax, groups, unity, log, integer)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     return fig
-
-
-def quantity_panels_figure(quantities: dict[str, list[float]], title: str, unity: bool) -> Figure:
-    """One panel per unit, each a box per quantity of its per-seed values: quantities of
-    different units never share an axis, those of one unit do. A quantity's unit is the
-    bracketed end of its name ("tail speed BA [m/s]"); one without a unit has its own panel,
-    labelled by its name. A dashed line at 1 in every panel if ``unity``."""
-    panels: dict[str, dict[str, list[float]]] = defaultdict(dict)
-    for name, values in quantities.items():
-        unit = re.search(r"\[([^\]]+)\]$", name)
-        panels[f"[{unit.group(1)}]" if unit else name][name] = values
-    widths = [len(group) for group in panels.values()]
-    fig, axes = style.new_figure((max(4.0, 2.2 * sum(widths) + 1.0), 4.4), ncols=len(panels))
-    for ax, (label, group) in zip(axes, panels.items(), strict=True):
-        _boxes(ax, group, unity)
-        if len(group) == 1:
-            ax.set_xticks([])
-        ax.set_ylabel(label)
-    fig.suptitle(title)
-    return fig
-
-
-def log_axis(ax: Any) -> None:
-    """A log y axis whose tick labels are plain numbers (0.4, 0.006), not 4 × 10⁻¹."""
-    ax.set_yscale("log")
-    plain = FuncFormatter(lambda value, _: f"{value:g}")
-    ax.yaxis.set_major_formatter(plain)
-    # Minor ticks get labels only where the axis spans less than a decade (matplotlib's rule).
-    ax.yaxis.set_minor_formatter(
-        FuncFormatter(lambda value, _: f"{value:g}" if _few_decades(ax) else "")
-    )
-
-
-def _few_decades(ax: Any) -> bool:
-    low, high = ax.get_ylim()
-    return bool(low > 0 and high / low < 10)
 
 
 #: The median line of every box: black, which no group's points are.
 MEDIAN = {"color": "k", "linewidth": 1.6}
 
 
-def _boxes(
-    ax: Any, groups: dict[str, list[float]], unity: bool, log: bool = False, integer: bool = False
-) -> None:
-    """A box per group on ``ax`` and its points, in the group's colour; see :func:`box_figure`."""
+def draw_boxes(
+    ax: Any,
+    groups: dict[str, list[float]],
+    unity: bool,
+    log: bool = False,
+    integer: bool = False,
+    zero_words: bool = True,
+) -> bool:
+    """A box per group on ``ax`` and its points, in the group's colour; see :func:`box_figure`.
+
+    Returns:
+        False if every value is zero and ``zero_words``: the panel then says so, and has no
+        y axis.
+    """
     labels = list(groups)
     data = [[v for v in groups[k] if math.isfinite(v)] for k in labels]
     values = [v for group in data for v in group]
     ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=7)
-    if values and all(v == 0 for v in values):
+    if zero_words and values and all(v == 0 for v in values):
         # A -0.04 .. 0.04 axis around a row of zeros says nothing that the words do not.
         ax.text(0.5, 0.5, f"all zero ({len(values)} runs)", transform=ax.transAxes,
                 ha="center", va="center", fontsize=11)  # fmt: skip
         ax.set_yticks([])
         ax.set_xlim(0.5, len(labels) + 0.5)
-        return
+        return False
     ax.boxplot(data, showfliers=False, widths=0.5, medianprops=MEDIAN)
     ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=7)  # boxplot numbered them
     jitter = np.random.default_rng(0)  # fixed: the same sweep gives the same figure
@@ -155,11 +130,12 @@ def _boxes(
         ax.scatter(k + jitter.uniform(-0.12, 0.12, len(group)), group, s=14, alpha=0.7,
                    color=colour, zorder=3)  # fmt: skip
     if (log or spans_decades(values)) and values and min(values) > 0:
-        log_axis(ax)
+        style.log_axis(ax)
     elif integer:
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     if unity:
         ax.axhline(1.0, color="k", ls="--", lw=0.8)
+    return True
 
 
 def merit_groups(sweep: SweepData, metric: str) -> dict[str, list[float]]:
@@ -249,7 +225,7 @@ def _against_panel(ax: Any, sweep: SweepData, key: str, others: list[str], metri
         ax.set_xlim(min(xs), max(xs))  # the key's range, as in the other panels
         ax.set_yticks([])
     elif (how.log or spans_decades(values)) and values and min(values) > 0:
-        log_axis(ax)
+        style.log_axis(ax)
     elif how.integer:
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))
 
@@ -269,6 +245,7 @@ __all__ = [
     "Merit",
     "box_figure",
     "distribution_figures",
+    "draw_boxes",
     "merit",
     "spans_decades",
     "sweep_figures",

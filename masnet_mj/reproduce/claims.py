@@ -204,7 +204,10 @@ def c7_complete_graph_oscillates(runs: Runs) -> Claim:
         "switches with the complete graph",
         (_fraction([r > 2 for r in ratio]), _fraction(more)),
         {"tail speed BA [m/s]": speed["consensus"],
-         "tail speed complete [m/s]": speed["complete-graph"]},
+         "tail speed complete [m/s]": speed["complete-graph"],
+         "tail speed complete / BA": ratio,
+         "mode switches BA [1/s]": switches["consensus"],
+         "mode switches complete [1/s]": switches["complete-graph"]},
     )  # fmt: skip
 
 

@@ -4,15 +4,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from matplotlib.figure import Figure
+
 from masnet_mj.plots import style
 from masnet_mj.plots.configuration import configuration_figure
 from masnet_mj.plots.folders import RunData
+from masnet_mj.plots.panels import Criterion, quantity_panels_figure
 from masnet_mj.plots.run_figures import (
     centroid_distance_figure,
     overlay_figure,
     workloads_figure,
 )
-from masnet_mj.plots.sweep_figures import quantity_panels_figure
 from masnet_mj.reproduce.claims import Claim, Runs, judge
 from masnet_mj.reproduce.study import VARIANTS
 
@@ -28,16 +30,45 @@ CLAIM_FIGURES = {
 }
 
 
+#: The criterion lines of the per-claim figures: claim -> quantity (a key of its
+#: ``Claim.values``) -> where the line is and what it says. The numbers are the criteria of
+#: :mod:`masnet_mj.reproduce.claims` (a test checks that every quantity named here exists).
+CRITERIA: dict[str, dict[str, Criterion]] = {
+    "C1": {"final distance to centroid [m]": Criterion(0.01, "C1: < 0.01 m")},
+    "C2": {"idle robots (CVT)": Criterion(1, "C2: at least 1")},
+    "C3": {"h2_tail_mean consensus / CVT": Criterion(1, "C3: < 1")},
+    "C4": {"h1_tail_mean consensus / CVT": Criterion(1, "C4: < 1")},
+    "C5": {
+        "idle robots (moving sources)": Criterion(0, "C5 (a): none"),
+        "fewest robots at a source": Criterion(2, "C5 (b): at least 2"),
+        "most robots at a source": Criterion(4, "C5 (b): at most 4"),
+    },
+    "C6": {
+        "final configurations apart [m]": Criterion(0.02, "C6 (a): < 0.02 m"),
+        "wall time exact / discrete": Criterion(1, "C6 (b): > 1"),
+    },
+    "C7": {"tail speed complete / BA": Criterion(2, "C7 (a): > 2")},
+}
+
+
 def _claim_stem(claim: Claim) -> str:
     prefix = "ratios" if claim.key in ("C3", "C4") else "values"
     return f"{prefix}_{claim.key.lower()}"
+
+
+def claim_figure(claim: Claim, seeds: int) -> Figure:
+    """The per-seed values of a claim, one panel per unit, with its criterion lines."""
+    title = f"{claim.key}: per-seed values ({seeds} seeds), {claim.verdict}"
+    return quantity_panels_figure(claim.values, title, CRITERIA.get(claim.key))
 
 
 def write_figures(runs: Runs, claims: list[Claim], out: Path) -> list[Path]:
     """The report's PNG figures under ``out/figures``: seed 0's runs and per-seed values."""
     first = {variant: found[0] for variant, found in runs.items()}
     figures = {
-        "fig2_centroid_distance": centroid_distance_figure(first["cvt"]),
+        "fig2_centroid_distance": centroid_distance_figure(
+            first["cvt"], CRITERIA["C1"]["final distance to centroid [m]"]
+        ),
         "fig4_cvt_configuration": configuration_figure(first["cvt"]),
         "fig4_cvt_workloads": workloads_figure(first["cvt"]),
         "fig5_6_h1_h2": overlay_figure([first["cvt"], first["consensus"]]),
@@ -46,10 +77,7 @@ def write_figures(runs: Runs, claims: list[Claim], out: Path) -> list[Path]:
     }
     seeds = len(runs["cvt"])
     for claim in claims:
-        title = f"{claim.key}: per-seed values ({seeds} seeds)"
-        unity = claim.key in ("C3", "C4")
-        # One panel per quantity: a claim's quantities have their own units.
-        figures[_claim_stem(claim)] = quantity_panels_figure(claim.values, title, unity=unity)
+        figures[_claim_stem(claim)] = claim_figure(claim, seeds)
     written = []
     for stem, fig in figures.items():
         written += style.save(fig, out / "figures", stem)
@@ -105,4 +133,11 @@ def write_report(out: Path, seeds: int, duration: float | None) -> list[Claim]:
     return claims
 
 
-__all__ = ["CLAIM_FIGURES", "report_text", "write_figures", "write_report"]
+__all__ = [
+    "CLAIM_FIGURES",
+    "CRITERIA",
+    "claim_figure",
+    "report_text",
+    "write_figures",
+    "write_report",
+]
