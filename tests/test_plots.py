@@ -177,8 +177,8 @@ def test_a_folder_that_is_neither_is_one_line_exit_2(tmp_path, capsys):
     code, _out, err = _plot([tmp_path, "--out", tmp_path / "figs"], capsys)
     assert code == 2
     assert err == (
-        f"masnet-mj: {tmp_path}: neither a run folder (summary.json) nor a sweep folder "
-        "(runs.csv)\n"
+        f"masnet-mj: {tmp_path}: neither a run folder (summary.json), a sweep folder "
+        "(runs.csv) nor a reproduction folder (runs/<variant>__seed<NNNN>/)\n"
     )
     assert not (tmp_path / "figs").exists()
 

@@ -17,7 +17,9 @@ VERDICTS = ("reproduced", "partly", "not reproduced")
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("study")
-    code = main(["reproduce", "--seeds", "2", "--duration", "2", "--jobs", "2", "--out", str(out)])
+    code = main(
+        ["reproduce", "--seeds", "0-1", "--duration", "2", "--jobs", "2", "--out", str(out)]
+    )
     assert code == 0
     return out
 
@@ -62,9 +64,10 @@ def test_tasks_cover_every_variant_and_seed():
     assert Task("cvt-exact", 7).folder_name == "cvt-exact__seed0007"
 
 
-def test_zero_seeds_is_one_line_exit_2(tmp_path, capsys):
-    assert main(["reproduce", "--seeds", "0", "--out", str(tmp_path)]) == 2
-    assert capsys.readouterr().err == "masnet-mj: --seeds: must be at least 1, got 0\n"
+def test_a_bad_seeds_spec_is_the_sweeps_one_line_exit_2(tmp_path, capsys):
+    assert main(["reproduce", "--seeds", "4-2", "--out", str(tmp_path / "study")]) == 2
+    assert capsys.readouterr().err == "masnet-mj: --seeds: '4-2' is a reversed range\n"
+    assert not (tmp_path / "study").exists()
 
 
 def test_the_ray_backend_gives_the_local_summaries(tmp_path):

@@ -1,4 +1,5 @@
-"""Reading result folders for plots: a run (``summary.json``) or a sweep (``runs.csv``).
+"""Reading result folders for plots: a run (``summary.json``), a sweep (``runs.csv``), or a
+reproduction (``masnet-mj reproduce``'s ``runs/<variant>__seed<NNNN>/``).
 
 A run folder is what ``masnet-mj run`` writes (see :mod:`masnet_mj.output.run_folder`); a
 sweep folder holds ``runs.csv`` (one row per run), ``aggregate.csv`` and optionally
@@ -21,16 +22,23 @@ from masnet_mj.exceptions import FolderError
 
 
 def folder_kind(path: Path) -> str:
-    """``"sweep"`` if ``path`` holds ``runs.csv``, ``"run"`` if it holds ``summary.json``.
+    """``"sweep"`` if ``path`` holds ``runs.csv``, ``"run"`` if it holds ``summary.json``,
+    ``"study"`` if it holds the runs of a reproduction (``runs/<variant>__seed<NNNN>/``).
 
     Raises:
-        FolderError: ``PATH: neither a run folder (summary.json) nor a sweep folder (runs.csv)``.
+        FolderError: ``PATH: neither a run folder (summary.json), a sweep folder (runs.csv)
+            nor a reproduction folder (runs/<variant>__seed<NNNN>/)``.
     """
     if (path / "runs.csv").is_file():
         return "sweep"
     if (path / "summary.json").is_file():
         return "run"
-    raise FolderError(f"{path}: neither a run folder (summary.json) nor a sweep folder (runs.csv)")
+    if any((path / "runs").glob("*__seed*/summary.json")):
+        return "study"
+    raise FolderError(
+        f"{path}: neither a run folder (summary.json), a sweep folder (runs.csv) nor a "
+        "reproduction folder (runs/<variant>__seed<NNNN>/)"
+    )
 
 
 def read_metrics(path: Path) -> dict[str, np.ndarray]:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -52,9 +52,10 @@ class Task:
         return given
 
 
-def paper_tasks(seeds: int, duration: float | None = None) -> list[Task]:
-    """Every variant over seeds 0 .. seeds - 1."""
-    return [Task(variant, seed, duration) for variant in VARIANTS for seed in range(seeds)]
+def paper_tasks(seeds: int | Sequence[int], duration: float | None = None) -> list[Task]:
+    """Every variant over ``seeds``: a list (``parse_seeds("0-4,10")``), or N for 0 .. N - 1."""
+    chosen = range(seeds) if isinstance(seeds, int) else list(seeds)
+    return [Task(variant, seed, duration) for variant in VARIANTS for seed in chosen]
 
 
 def run_task(task: Task, out: Path) -> dict[str, Any]:
@@ -91,16 +92,13 @@ def _finished_summary(folder: Path, task: Task) -> dict[str, Any] | None:
     return summary if same and summary.get("status") == "complete" else None
 
 
-def _run_one(arguments: tuple[Task, Path]) -> dict[str, Any]:
-    return run_task(*arguments)
-
-
 def run_study(
     tasks: Sequence[Task],
     out: Path,
     jobs: int = 1,
     backend: str = "local",
     ray_address: str | None = None,
+    progress: bool = False,
 ) -> list[dict[str, Any]]:
     """Run ``tasks`` into ``out/runs/``; summaries in task order.
 
@@ -110,25 +108,31 @@ def run_study(
         jobs: Worker processes (local), or CPUs of a local Ray instance.
         backend: ``"local"`` (processes on this machine) or ``"ray"`` (Ray tasks).
         ray_address: A Ray cluster to join (``auto``, ``HOST:6379``); None starts one here.
+        progress: Show a progress bar of the runs done, with the time left (tqdm, on stderr,
+            as the sweep's; off when stderr is not a terminal).
     """
-    if backend == "ray":
-        return _run_ray(tasks, out, jobs, ray_address)
-    if jobs <= 1:
-        summaries = []
-        for k, task in enumerate(tasks, start=1):
-            summaries.append(run_task(task, out))
-            print(f"  [{k}/{len(tasks)}] {task.folder_name}", flush=True)
-        return summaries
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        results = []
-        for k, summary in enumerate(pool.map(_run_one, [(t, out) for t in tasks]), start=1):
-            results.append(summary)
-            print(f"  [{k}/{len(tasks)}] {tasks[k - 1].folder_name}", flush=True)
-        return results
+    from tqdm import tqdm
+
+    with tqdm(total=len(tasks), unit="run", desc="reproduce", disable=None if progress else True,
+              ) as bar:  # fmt: skip
+        if backend == "ray":
+            return _run_ray(tasks, out, jobs, ray_address, bar)
+        if jobs <= 1:
+            summaries = []
+            for task in tasks:
+                summaries.append(run_task(task, out))
+                bar.update(1)
+            return summaries
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = [pool.submit(run_task, task, out) for task in tasks]
+            # The bar counts runs as they finish, in any order; the summaries keep the tasks'.
+            for _ in as_completed(futures):
+                bar.update(1)
+            return [future.result() for future in futures]
 
 
 def _run_ray(
-    tasks: Sequence[Task], out: Path, jobs: int, address: str | None
+    tasks: Sequence[Task], out: Path, jobs: int, address: str | None, bar: Any
 ) -> list[dict[str, Any]]:
     """The tasks as Ray tasks, in the sweep's Ray session."""
     from masnet_mj.experiments.backends import ray_session
@@ -137,9 +141,9 @@ def _run_ray(
         remote = ray.remote(num_cpus=1, max_retries=0)(run_task)
         refs = [remote.remote(task, out) for task in tasks]
         summaries = []
-        for k, ref in enumerate(refs, start=1):
+        for ref in refs:
             summaries.append(ray.get(ref))
-            print(f"  [{k}/{len(tasks)}] {tasks[k - 1].folder_name}", flush=True)
+            bar.update(1)
         return summaries
 
 
