@@ -59,14 +59,84 @@ def to_pixels(points: np.ndarray, view: Sequence[float], size: int) -> np.ndarra
     )
 
 
+def from_pixels(pixels: np.ndarray, view: Sequence[float], size: int) -> np.ndarray:
+    """The inverse of :func:`to_pixels`: frame points [pixels] onto the floor [m].
+
+    Args:
+        pixels: (column, row) of each point. Shape (k, 2).
+        view: (x, y, height, fovy) of the camera.
+        size: Side of the square frame [pixels].
+
+    Returns:
+        Arena points. Shape (k, 2) [m].
+    """
+    x, y, _, _ = view
+    scale = pixels_per_metre(view, size)
+    pixels = np.asarray(pixels, dtype=float).reshape(-1, 2)
+    return np.stack(
+        [x + (pixels[:, 0] - size / 2) / scale, y - (pixels[:, 1] - size / 2) / scale], axis=1
+    )
+
+
+def floor_pixels(
+    view: Sequence[float], size: int, arena_size: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Where each pixel's centre is on the floor, and whether that is in the arena.
+
+    Returns:
+        (points shape (size * size, 2) [m], row by row; inside shape (size * size,) bool).
+    """
+    rows, cols = np.mgrid[0:size, 0:size]
+    points = from_pixels(np.column_stack([cols.ravel() + 0.5, rows.ravel() + 0.5]), view, size)
+    return points, np.all((points >= 0.0) & (points <= arena_size), axis=1)
+
+
+def field_underlay(
+    phi: np.ndarray, inside: np.ndarray, size: int, peak: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The gas density as colours for the frame's pixels on the arena's floor.
+
+    Args:
+        phi: The density at each pixel's centre (:func:`floor_pixels`), 0 off the arena.
+            Shape (size * size,) [density].
+        inside: Which pixels are on the arena. Shape (size * size,) bool.
+        size: Side of the square frame [pixels].
+        peak: The top of the colour scale [density] (0 .. peak, the scale of the
+            configuration figure).
+
+    Returns:
+        (colours shape (size, size, 3) float in 0..255, opacity shape (size, size) in 0..1:
+        :data:`FIELD_OPACITY` on the arena's floor, 0 off it).
+    """
+    from matplotlib import colormaps
+
+    # An empty field (all clean) still gets a scale: 0 .. 1 instead of 0 .. 0.
+    level = np.clip(phi / (peak if peak > 0 else 1.0), 0.0, 1.0)
+    colours = 255.0 * colormaps["YlOrBr"](level)[:, :3]
+    return colours.reshape(size, size, 3), (FIELD_OPACITY * inside).reshape(size, size)
+
+
+#: How much of the floor's pixel the gas underlay replaces.
+FIELD_OPACITY = 0.6
+#: Above this many robots the rings carry no ids (as the configuration figure).
+ID_LIMIT = 30
+#: The legend's words for the ring colours, in the order of :data:`MODE_COLORS`.
+MODE_NAMES = ("CVT", "encroaching")
+
+
 def overlay(
     frame: np.ndarray,
     cells: list[np.ndarray] | None,
     robots: np.ndarray,
     colors: Sequence[Sequence[int]] | np.ndarray,
     radius: float,
+    *,
+    time: float | None = None,
+    ids: bool = True,
+    underlay: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
-    """The frame with the cells' outlines and a ring per robot in its mode's colour.
+    """The frame with the cells' outlines, a ring per robot in its mode's colour, the robots'
+    ids, the time and a legend of the ring colours; the gas density under them on request.
 
     Args:
         frame: Shape (h, w, 3) uint8.
@@ -74,11 +144,21 @@ def overlay(
         robots: Robot centres in pixels. Shape (n, 2).
         colors: RGB per robot, its mode's colour.
         radius: Ring radius [pixels].
+        time: Simulated time [s], stamped top left; None for none.
+        ids: Whether to write each robot's index beside its ring (never above
+            :data:`ID_LIMIT` robots, where they would cover the arena).
+        underlay: (colours, opacity) of :func:`field_underlay`, blended into the frame
+            before anything is drawn; None for the frame as rendered.
     """
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw, ImageFont
 
+    if underlay is not None:
+        colours, opacity = underlay
+        mixed = frame * (1.0 - opacity[..., None]) + colours * opacity[..., None]
+        frame = np.clip(np.rint(mixed), 0, 255).astype(np.uint8)
     image = Image.fromarray(frame)
     draw = ImageDraw.Draw(image)
+    font = ImageFont.load_default(size=max(10, frame.shape[0] // 36))
     for cell in cells or []:
         draw.line([tuple(p) for p in np.vstack([cell, cell[:1]])], fill=(30, 30, 30), width=2)
     for (u, v), color in zip(robots, colors, strict=True):
@@ -86,7 +166,28 @@ def overlay(
         # A dark rim under the coloured ring: it reads on the light floor and on the robot.
         draw.ellipse(box, outline=(20, 20, 20), width=5)
         draw.ellipse(box, outline=tuple(int(c) for c in color), width=3)
+    if ids and len(robots) <= ID_LIMIT:
+        for i, (u, v) in enumerate(robots):
+            draw.text((u + radius, v - radius), str(i), fill=(0, 0, 0), font=font,
+                      anchor="lb", stroke_width=2, stroke_fill=(255, 255, 255))  # fmt: skip
+    _stamp(draw, font, frame.shape[0], time)
     return np.asarray(image)
+
+
+def _stamp(draw: Any, font: Any, size: int, time: float | None) -> None:
+    """The time top left and the ring colours' legend bottom left, in the frame's margin."""
+    pad = max(4, size // 96)
+    if time is not None:
+        draw.text((pad, pad), f"t = {time:.2f} s", fill=(255, 255, 255), font=font,
+                  stroke_width=2, stroke_fill=(0, 0, 0))  # fmt: skip
+    ring = font.size // 2
+    u, v = pad + ring, size - pad - ring
+    for color, name in zip(MODE_COLORS, MODE_NAMES, strict=True):
+        draw.ellipse((u - ring, v - ring, u + ring, v + ring), outline=(20, 20, 20), width=4)
+        draw.ellipse((u - ring, v - ring, u + ring, v + ring), outline=color, width=2)
+        draw.text((u + ring + pad, v), name, fill=(255, 255, 255), font=font, anchor="lm",
+                  stroke_width=2, stroke_fill=(0, 0, 0))  # fmt: skip
+        u += ring + 2 * pad + int(draw.textlength(name, font=font)) + 2 * ring
 
 
 def open_writer(path: Path, fps: float) -> Any:
@@ -124,6 +225,9 @@ class VideoWriter:
         view: The camera's (x, y, height, fovy), for :func:`to_pixels`.
         size: The frames' side [pixels].
         hull_radius: The robots' radius [m].
+        arena_size: The arena's side [m] (for ``field``).
+        field: Whether to draw the gas density under the robots, on a scale from 0 to the
+            largest density seen so far in the run.
 
     Raises:
         EncoderUnavailable: If no encoder is installed.
@@ -138,17 +242,28 @@ class VideoWriter:
         view: Sequence[float],
         size: int,
         hull_radius: float,
+        arena_size: float = 1.0,
+        field: bool = False,
     ) -> None:
         self.path, self.fps, self.rate = path, fps, rate
         self.frames, self.view, self.size = frames, view, size
         # The ring just outside the robot's hull.
         self.radius = 1.3 * hull_radius * pixels_per_metre(view, size)
+        self._floor = floor_pixels(view, size, arena_size) if field else None
+        self._phi: np.ndarray | None = None
+        self._peak = 0.0
         self._writer = open_writer(path, fps)
         self._last_slot = -1
         self.written = 0
 
     def __call__(self, state: TickState) -> None:
         """Write a frame if this tick starts a new frame slot."""
+        if self._floor is not None and state.field is not None:
+            # The density changed: sample it once on the floor's pixels, until it changes.
+            points, inside = self._floor
+            self._phi = np.zeros(len(points))
+            self._phi[inside] = state.field.sample(points[inside])
+            self._peak = max(self._peak, float(self._phi.max()))
         # The epsilon absorbs rounding of tick * fps / rate, as the recorder's logging slots.
         slot = math.floor(state.tick * self.fps / self.rate + 1e-9)
         if slot <= self._last_slot:
@@ -158,7 +273,11 @@ class VideoWriter:
         pixel_cells = None if cells is None else [to_pixels(c, self.view, self.size) for c in cells]
         colors = [MODE_COLORS[int(m)] for m in state.targets.modes]
         robots = to_pixels(state.positions, self.view, self.size)
-        frame = overlay(self.frames(), pixel_cells, robots, colors, self.radius)
+        underlay = None
+        if self._floor is not None and self._phi is not None:
+            underlay = field_underlay(self._phi, self._floor[1], self.size, self._peak)
+        frame = overlay(self.frames(), pixel_cells, robots, colors, self.radius,
+                        time=state.time, underlay=underlay)  # fmt: skip
         self._writer.append_data(frame)
         self.written += 1
 

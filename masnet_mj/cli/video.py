@@ -60,6 +60,11 @@ def add_video_options(group: Any) -> None:
         metavar="FPS",
         help=f"frames per simulated second, also the playback rate (default {DEFAULT_FPS:g})",
     )
+    group.add_argument(
+        "--video-field",
+        action="store_true",
+        help="draw the gas density under the robots in the --video frames",
+    )
 
 
 def check_video_file(path: Path) -> None:
@@ -82,6 +87,8 @@ def check_video_file(path: Path) -> None:
 def check_video_options(args: argparse.Namespace) -> bool:
     """Validate --video before the world is built (and MuJoCo imported); True if given."""
     if args.video is None:
+        if getattr(args, "video_field", False):
+            raise OutputError("--video-field: draws into the --video frames; give --video FILE")
         return False
     prepare_headless_gl()
     check_video_file(args.video)
@@ -91,7 +98,7 @@ def check_video_options(args: argparse.Namespace) -> bool:
 class RunVideo:
     """The observer that ``run --video`` adds, and its camera; :meth:`close` after the run."""
 
-    def __init__(self, sim: Any, path: Path, fps: float) -> None:
+    def __init__(self, sim: Any, path: Path, fps: float, field: bool = False) -> None:
         from masnet_mj.camera import TopDownCamera
         from masnet_mj.video import VideoWriter
 
@@ -105,6 +112,8 @@ class RunVideo:
                 self.camera.view,
                 self.camera.size,
                 sim.info.hull_radius,
+                sim.info.arena_size,
+                field,
             )
         except BaseException:
             self.camera.close()
@@ -128,7 +137,7 @@ def make_video_writer(args: argparse.Namespace, sim: Any) -> RunVideo | None:
     """
     if args.video is None:
         return None
-    return RunVideo(sim, args.video, args.video_fps)
+    return RunVideo(sim, args.video, args.video_fps, getattr(args, "video_field", False))
 
 
 def add_parser(sub: Any) -> None:
@@ -202,7 +211,9 @@ def write_video_of_recording(rrd: Path, out: Path, fps: float | None) -> int:
             robot_pixels = to_pixels(robots if robots is not None else np.zeros((0, 2)), view, size)
             colors = colors if colors is not None else np.full((len(robot_pixels), 3), 255)
             ring = 1.3 * hull_radius * pixels_per_metre(view, size)
-            writer.append_data(overlay(frame, pixel_cells, robot_pixels, colors, ring))
+            # sim_time is in nanoseconds.
+            frame = overlay(frame, pixel_cells, robot_pixels, colors, ring, time=time / 1e9)
+            writer.append_data(frame)
     finally:
         writer.close()
     return len(keep)
