@@ -84,3 +84,11 @@ def test_a_crowd_gets_a_colour_bar_and_its_median_instead_of_a_legend(folders):
     assert median.get_label() == "median"
     np.testing.assert_allclose(median.get_ydata(), np.median(run.workloads(), axis=1))
     assert fig.legends == []
+
+
+def test_an_overlay_of_twelve_runs_gives_each_its_colour(folders):
+    from masnet_mj.plots import overlay_figure
+
+    runs = [RunData(folders["cvt"])] * 12
+    for ax in overlay_figure(runs).axes:
+        assert len(set(_line_colours(ax, 12))) == 12

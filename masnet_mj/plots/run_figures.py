@@ -42,8 +42,9 @@ def objectives_figure(run: RunData) -> Figure:
 
 
 def robot_colours(n: int) -> list[tuple[float, float, float, float]]:
-    """``n`` distinct RGBA colours, one per robot: tab10 up to 10 robots, tab20 up to 20,
-    else ``n`` evenly spaced points of the ``turbo`` map (distinct, but read by a colour bar)."""
+    """``n`` distinct RGBA colours, one per robot (or per run of an overlay): tab10 up to 10,
+    tab20 up to 20, else ``n`` evenly spaced points of the ``turbo`` map (distinct, but read
+    by a colour bar)."""
     if n <= 10:
         return [matplotlib.colormaps["tab10"](k) for k in range(n)]
     if n <= 20:
@@ -125,10 +126,11 @@ def centroid_distance_figure(run: RunData, criterion: style.Criterion | None = N
 def overlay_figure(runs: Sequence[RunData]) -> Figure:
     """H1 and H2 of several runs overlaid against time, log y (Figs. 5, 6)."""
     fig, (ax1, ax2) = style.new_figure(style.WIDE, ncols=2)
-    for run in runs:
+    # A colour per run, as per robot: more than ten runs do not repeat the cycle.
+    for run, colour in zip(runs, robot_colours(len(runs)), strict=True):
         t = run.metrics["t"]
-        ax1.plot(t, _positive(run.metrics["h1"]), lw=1.3, label=run.label)
-        ax2.plot(t, _positive(run.metrics["h2"]), lw=1.3, label=run.label)
+        ax1.plot(t, _positive(run.metrics["h1"]), lw=1.3, label=run.label, color=colour)
+        ax2.plot(t, _positive(run.metrics["h2"]), lw=1.3, label=run.label, color=colour)
     for ax, name in ((ax1, "h1"), (ax2, "h2")):
         style.log_axis(ax)
         ax.set_xlabel(TIME_LABEL)
