@@ -73,8 +73,8 @@ def test_a_reproduction_missing_a_variant_is_one_line_exit_2(study, tmp_path, ca
             (target / file.name).write_bytes(file.read_bytes())
     assert main(["plot", str(partial), "--out", str(tmp_path / "figs")]) == 2
     assert capsys.readouterr().err == (
-        f"masnet-mj: {partial}: a reproduction folder with no seed run for every variant "
-        f"({', '.join(VARIANTS)})\n"
+        f"masnet-mj: {partial}: not a reproduction with a finished run of every variant "
+        f"({', '.join(VARIANTS)}) for some seed\n"
     )
 
 

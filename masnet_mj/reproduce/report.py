@@ -117,9 +117,11 @@ def plot_study(folder: Path) -> dict[str, Figure]:
     """
     seeds = study_seeds(folder)
     if not seeds:
+        # Also what a sweep folder without its runs.csv (killed outright) gets: its runs/
+        # holds <run_id>__seed<NNNN> folders too.
         raise FolderError(
-            f"{folder}: a reproduction folder with no seed run for every variant "
-            f"({', '.join(VARIANTS)})"
+            f"{folder}: not a reproduction with a finished run of every variant "
+            f"({', '.join(VARIANTS)}) for some seed"
         )
     runs = study_runs(folder, seeds)
     return study_figures(runs, judge(runs))
