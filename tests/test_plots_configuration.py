@@ -74,7 +74,7 @@ def test_a_sprayed_gas_is_drawn_as_the_run_left_it_on_the_initial_scale(folders)
     assert gas[-1] < 0.6 * gas[0]  # the robots removed some
     fig = configuration_figure(run)
     drawn = _image(fig)
-    # The lattice samples each 0.01 m gas cell 2 x 2 times: its mean is the gas's mean.
+    # The lattice samples each 0.01 m gas cell once, at its centre: its mean is the gas's.
     np.testing.assert_allclose(drawn.mean() * 1.0**2, gas[-1], rtol=1e-5)
     assert abs(drawn.mean() - gas[0]) > 0.4 * gas[0]
     # One colour scale from 0 to the larger of the first and last peaks, not stretched to
@@ -153,7 +153,20 @@ def test_an_older_folder_gets_its_analytic_field_recomputed_and_no_gas_it_cannot
 
 def test_the_folder_keeps_the_field_of_the_first_and_the_last_tick(folders):
     traj = RunData(folders["gas"]).trajectories
-    assert traj["field"].shape == (2, 200, 200) and traj["field"].dtype == np.float32
+    assert traj["field"].shape == (2, 100, 100) and traj["field"].dtype == np.float32
     np.testing.assert_array_equal(traj["field_t"], [traj["t"][0], traj["t"][-1]])
     # Not one field twice: the gas changed between the two.
     assert np.abs(traj["field"][0] - traj["field"][1]).max() > 0.1
+
+
+def test_an_overflowing_field_is_left_blank_not_drawn_as_a_scale(tmp_path):
+    out = tmp_path / "diverged"
+    args = ["run", "paper-static-cvt", "--duration", "0.1", "--out", str(out),
+            "--set", "field.amplitude=1e308"]  # fmt: skip
+    assert main(args) == 3  # diverged: the field overflows
+    run = RunData(out)
+    assert np.isinf(run.trajectories["field"]).any()
+    fig = configuration_figure(run)
+    drawn = _image(fig)
+    assert np.isnan(drawn).any() and not np.isinf(drawn).any()
+    assert np.isfinite(fig.axes[0].get_images()[0].norm.vmax)

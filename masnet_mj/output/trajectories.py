@@ -33,8 +33,9 @@ import numpy as np
 
 from masnet_mj.tick import DensitySample, RunInfo, TickState
 
-#: Side of the field images' lattice [points]: 200 x 200 float32 is 160 kB per image.
-FIELD_LATTICE = 200
+#: Side of the field images' lattice [points]: 100 x 100 float32 is 40 kB per image, and on
+#: the paper's 1 m arena with its 100 x 100 sensors the lattice points are the sensors'.
+FIELD_LATTICE = 100
 
 _PARTS = {
     "t": np.float64,
@@ -129,9 +130,13 @@ class TrajectoryWriter:
         points = np.column_stack([xx.ravel(), yy.ravel()])
         shape = (FIELD_LATTICE, FIELD_LATTICE)
         images = [sample.sample(points).reshape(shape) for _, sample in (self._first, self._last)]
+        with np.errstate(over="ignore"):
+            # A diverged run's overflowing gas (beyond float32's 3.4e38) is kept as inf: the
+            # summary says the run diverged, and the figure leaves those points blank.
+            field = np.asarray(images, dtype=np.float32)
         return {
             "field_t": np.array([self._first[0], self._last[0]], dtype=np.float64),
-            "field": np.asarray(images, dtype=np.float32),
+            "field": field,
         }
 
     def discard(self) -> None:

@@ -54,10 +54,13 @@ def field_image(run: RunData) -> FieldImage | None:
     size = run.scenario.arena_size
     if "field" in traj:
         images = traj["field"].astype(float)
+        # A diverged run's overflowing density is inf: left blank (NaN), out of the scale.
+        images[~np.isfinite(images)] = np.nan
+        finite = images[np.isfinite(images)]
         return FieldImage(
             lattice_axis(size, images.shape[-1]),
             images[-1],
-            float(images.max()),
+            float(finite.max()) if len(finite) else 0.0,
             float(traj["field_t"][-1]),
         )
     scenario = run.scenario
@@ -160,7 +163,8 @@ def _draw_field(fig: Figure, ax: Any, run: RunData, size: float) -> list[Line2D]
     s0 = run.scenario.field.threshold
     # A contour only where the density crosses s0; a field entirely above (the paper's: phi
     # >= 0.103 everywhere) or below it has none, and then no legend entry either.
-    if not image.phi.min() < s0 < image.phi.max():
+    finite = image.phi[np.isfinite(image.phi)]
+    if not (len(finite) and finite.min() < s0 < finite.max()):
         return []
     ax.contour(
         image.axis, image.axis, image.phi, levels=[s0], colors=CONTOUR, linewidths=1.2,
