@@ -11,7 +11,7 @@ from matplotlib import colormaps
 from rrd_helpers import small_scenario
 
 from masnet_mj.cli import main
-from masnet_mj.tick import FieldSnapshot
+from masnet_mj.field import FieldSnapshot
 from masnet_mj.video import (
     FIELD_OPACITY,
     ID_LIMIT,
