@@ -143,7 +143,7 @@ def test_sigterm_stops_the_sweep_and_records_every_run(tmp_path: Path):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     process = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
-    while not list((tmp_path / "runs").glob("*/metrics.partial.csv")):
+    while not list((tmp_path / "runs").glob("*/.masnet-staging/metrics.partial.csv")):
         assert time.monotonic() < deadline and process.poll() is None
         time.sleep(0.1)
     process.send_signal(signal.SIGTERM)
@@ -179,3 +179,15 @@ def test_bad_sweep_options_are_one_line_exit_2(tmp_path: Path, capsys, extra, me
     argv = ["sweep", "paper-static-cvt", "--seeds", "0", "--out", str(tmp_path), *extra]
     assert main(argv) == 2
     assert capsys.readouterr().err == message
+
+
+def test_a_stopped_sweep_counts_only_runs_of_its_own_scenario(tmp_path: Path):
+    from masnet_mj.experiments.sweep import _not_recorded
+
+    assert _sweep(tmp_path, seeds="0-1") == 0  # --duration 0.2
+    for duration, status in ((0.2, "complete"), (0.4, "interrupted")):
+        spec = build_spec(["paper-static-cvt"], "0-1", duration=duration)
+        records = [_not_recorded(task, tmp_path / "runs") for task in spec.tasks()]
+        assert [r["status"] for r in records] == [status, status]
+        if status == "interrupted":  # another sweep's runs, not this one's
+            assert {r["reason"] for r in records} == {"not run: the sweep was stopped"}

@@ -50,15 +50,19 @@ def test_metrics_rows_equal_the_summary_and_the_partial_file_is_gone(tmp_path, c
     assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)
 
 
-def test_a_new_run_never_leaves_an_old_summary_beside_new_rows(tmp_path, capsys):
-    from masnet_mj.output import RunFolder
+def test_a_new_run_leaves_the_previous_run_whole_until_it_commits(tmp_path, capsys):
+    from masnet_mj.output import STAGING, RunFolder
 
     out = tmp_path / "out"
     assert main(["run", str(SCENARIO), "--out", str(out), "--duration", "0.1"]) == 0
+    before = {name: (out / name).read_bytes() for name in RESULT_FILES}
     from masnet_mj.scenario import load_scenario
     from masnet_mj.simulation import Simulation
 
-    # a second run starts, and is killed before it ends
-    RunFolder(out).begin(Simulation(load_scenario(SCENARIO)).info)
-    assert not any((out / name).exists() for name in RESULT_FILES)
-    assert (out / "metrics.partial.csv").exists()  # its header comes with the first row
+    # a second run starts (and could be killed here): its files are staged, the old ones stay
+    folder = RunFolder(out)
+    folder.begin(Simulation(load_scenario(SCENARIO)).info)
+    assert {name: (out / name).read_bytes() for name in RESULT_FILES} == before
+    assert (out / STAGING / "metrics.partial.csv").exists()  # its header comes with row one
+    folder.release()
+    assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)

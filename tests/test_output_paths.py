@@ -112,19 +112,22 @@ def test_compare_gives_colliding_names_their_own_folders(tmp_path, capsys):
     ]
 
 
-def test_a_full_disk_at_the_end_is_one_line_and_the_summary_is_printed(
+def test_a_full_disk_at_the_end_is_one_line_and_the_previous_run_stays(
     tmp_path, capsys, monkeypatch
 ):
     from masnet_mj.output import run_folder
+
+    out = tmp_path / "out"
+    assert _run(["run", SCENARIO, "--out", out, "--duration", "0.1"], capsys)[0] == 0
+    before = {name: (out / name).read_bytes() for name in RESULT_FILES}
 
     def full(path, write):
         raise OSError(28, os.strerror(28))
 
     monkeypatch.setattr(run_folder, "write_atomic", full)
-    out = tmp_path / "out"
     code, stdout, err = _run(["run", SCENARIO, "--out", out, "--duration", "0.2"], capsys)
     assert code == 2
     assert "paper-static-cvt: ran 0.20 s" in stdout and "wrote" not in stdout
     assert err == f"masnet-mj: --out {out}: cannot be written (No space left on device)\n"
-    # no summary.json; the rows of this run stay (renamed into place before the disk filled)
-    assert not (out / "summary.json").exists() and (out / "metrics.csv").exists()
+    # the previous run's files, untouched; nothing of the failed run (no staging folder)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before

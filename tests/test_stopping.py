@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from masnet_mj.output import STAGING
 from masnet_mj.output.run_folder import RESULT_FILES
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper-dynamic-consensus.toml"
@@ -28,7 +29,7 @@ def _start(out: Path, *extra: str) -> subprocess.Popen[str]:
 
 def _wait_until_running(out: Path, rows: int = 20, timeout: float = 60.0) -> None:
     """Until the run has flushed some rows (the partial file is flushed every 2 s)."""
-    partial = out / "metrics.partial.csv"
+    partial = out / STAGING / "metrics.partial.csv"
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if partial.exists() and partial.read_text().count("\n") > rows:
@@ -79,7 +80,7 @@ def test_a_kill_leaves_the_rows_up_to_the_last_flush(tmp_path):
     _wait_until_running(out, rows=100)
     os.kill(process.pid, signal.SIGKILL)
     process.communicate(timeout=60)
-    lines = (out / "metrics.partial.csv").read_text().splitlines()
+    lines = (out / STAGING / "metrics.partial.csv").read_text().splitlines()
     assert lines[0].startswith("t,h1,h2,") and len(lines) > 100
     # whole rows only, each with every column, times in order
     width = len(lines[0].split(","))

@@ -23,7 +23,6 @@ def add_parser(sub: Any) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run the command; returns the exit status."""
-    from masnet_mj import stopping
     from masnet_mj.output import (
         RunFolder,
         check_distinct,
@@ -31,7 +30,6 @@ def main(args: argparse.Namespace) -> int:
         probe_folder,
         provenance,
     )
-    from masnet_mj.simulation import Simulation
 
     # Validate every file before running any, so a typo in the last one costs no run time.
     paths = [resolve_scenario(given) for given in args.scenarios]
@@ -40,7 +38,7 @@ def main(args: argparse.Namespace) -> int:
     folders: list[RunFolder | None] = [None] * len(scenarios)
     if args.out is not None:
         for path in paths:
-            check_distinct(path, args.out, None)
+            check_distinct(path, args.out)
         probe_folder(args.out, "--out")
         # Two scenarios of one name (or one file given twice) get folders of their own.
         record = provenance(given_overrides(args))
@@ -48,6 +46,24 @@ def main(args: argparse.Namespace) -> int:
             RunFolder(folder, record)
             for folder in distinct_folders(args.out, [s.name for s in scenarios])
         ]
+    try:
+        for folder in folders:  # every lock before any run: a second writer is refused now
+            if folder is not None:
+                folder.open()
+        rows, status = _run_all(scenarios, folders)
+    finally:
+        for folder in folders:
+            if folder is not None:
+                folder.release()
+    print(format_comparison(rows))
+    return status
+
+
+def _run_all(scenarios: list[Any], folders: list[Any]) -> tuple[list[dict[str, Any]], int]:
+    """Run each scenario into its folder (if any); the summaries, and the status."""
+    from masnet_mj import stopping
+    from masnet_mj.simulation import Simulation
+
     rows, status = [], EXIT_OK
     for scenario, folder in zip(scenarios, folders, strict=True):
         sim = Simulation(scenario)
@@ -63,8 +79,7 @@ def main(args: argparse.Namespace) -> int:
         status = exit_status(result, held)
         if status != EXIT_OK:
             break
-    print(format_comparison(rows))
-    return status
+    return rows, status
 
 
 def format_comparison(rows: Sequence[dict[str, Any]]) -> str:

@@ -16,6 +16,7 @@ from masnet_mj.cli.common import (
     given_overrides,
     load,
 )
+from masnet_mj.exceptions import MasnetError
 from masnet_mj.scenario import resolve_scenario
 
 
@@ -53,49 +54,67 @@ def main(args: argparse.Namespace) -> int:
     video_cli.check_video_options(args)
     # Imported after the recording and video options: --render and --video must choose
     # MuJoCo's GL backend before MuJoCo is first imported (by the simulation).
-    from masnet_mj.output import RunFolder, check_distinct, probe_folder, provenance
+    from masnet_mj.output import RunFolder, check_distinct, check_rerun, probe_folder, provenance
     from masnet_mj.simulation import Simulation
 
-    check_distinct(Path(scenario.path), out_dir, args.rrd)
+    check_distinct(Path(scenario.path), out_dir, args.rrd, args.video)
+    check_rerun(scenario, out_dir)
     probe_folder(out_dir, "--out")
-    sim = Simulation(scenario)
-    video = video_cli.make_video_writer(args, sim)
     folder = RunFolder(out_dir, provenance(given_overrides(args)))
-    folder.begin(sim.info)
+    folder.open()  # the lock: a second writer is refused before any run time is spent
+    try:
+        sim = Simulation(scenario)
+        video = video_cli.make_video_writer(args, sim)
+        folder.begin(sim.info)
+        return _run(sim, folder, video, args, recording)
+    finally:
+        folder.release()  # after a failure or a stop before the run: the old files stay
+
+
+def _run(sim: Any, folder: Any, video: Any, args: argparse.Namespace, recording: bool) -> int:
+    """Run, then close the recorder and the video and write the folder, signals held."""
+    from masnet_mj import stopping
+
     observers: list[Any] = [folder] if video is None else [folder, video]
-    failures: list[str | None] = []
+    closers: list[Any] = [] if video is None else [video.close]
+    result = None
     try:
         if not recording:
             # Recording off: the rerun module is never imported and no recorder runs.
             result = sim.run(observers=observers, progress=True, spill=folder.spill)
         else:
-            result, recording_failure = _run_recorded(sim, args, observers)
-            failures.append(recording_failure)
+            result = _run_recorded(sim, args, observers, closers)
     finally:
-        if video is not None:
-            failures.append(video.close())
-    return _finish(result, folder, args, [f for f in failures if f is not None])
+        # Also after Ctrl-C (run() returns normally, marked interrupted) or an error: the
+        # recording gets its footer, the video its trailer, and a second signal waits.
+        with stopping.deferred() as held:
+            failures = [failure for close in closers if (failure := close()) is not None]
+            write_failure = None
+            if result is not None:
+                try:
+                    summary = folder.finish(result)
+                except MasnetError as exc:  # a full disk, a folder removed under us
+                    summary, write_failure = result.summary(), str(exc)
+    return _finish(result, summary, folder, args, [*filter(None, [write_failure]), *failures], held)
 
 
-def _finish(result: Any, folder: Any, args: argparse.Namespace, failures: list[str]) -> int:
-    """Write the run's files (holding signals meanwhile), print its summary, choose the status."""
-    from masnet_mj import stopping
-
-    write_failure = None
-    with stopping.deferred() as held:
-        try:
-            summary = folder.finish(result)
-        except OSError as exc:  # a full disk, a folder removed under us
-            summary = result.summary()
-            write_failure = f"--out {folder.path}: cannot be written ({exc.strerror or exc})"
-    _print_summary(summary, folder.path, written=write_failure is None)
+def _finish(
+    result: Any,
+    summary: dict[str, Any],
+    folder: Any,
+    args: argparse.Namespace,
+    failures: list[str],
+    held: list[int],
+) -> int:
+    """Print the run's summary and what went wrong; choose the exit status."""
+    _print_summary(summary, folder.path, written=folder.failure is None)
     if not failures and args.rrd is not None:
         print(f"  wrote {args.rrd} (open it with: masnet-mj view {args.rrd})")
     if not failures and args.video is not None:
         print(f"  wrote {args.video}")
     if result.status == "diverged":
         print(f"masnet-mj: diverged: {result.stop_reason}", file=sys.stderr)
-    for failure in ([write_failure] if write_failure else []) + failures:
+    for failure in failures:
         print(f"masnet-mj: {failure}", file=sys.stderr)
         return EXIT_BAD_INPUT
     return exit_status(result, held)
@@ -133,9 +152,9 @@ def _check_recording_options(args: argparse.Namespace) -> bool:
 
 
 def _run_recorded(
-    sim: Any, args: argparse.Namespace, observers: list[Any]
-) -> tuple[Any, str | None]:
-    """Run with a recorder; returns the result and why the recording failed (or None)."""
+    sim: Any, args: argparse.Namespace, observers: list[Any], closers: list[Any]
+) -> Any:
+    """Run with a recorder, whose close (and the camera's) join ``closers``; the result."""
     from masnet_mj import recording
 
     camera = None
@@ -146,6 +165,8 @@ def _run_recorded(
             camera = TopDownCamera(sim.world)
         except RenderUnavailable as exc:
             print(f"masnet-mj: --render: {exc}; recording without frames", file=sys.stderr)
+    if camera is not None:
+        closers.append(lambda: camera.close())
     stream = recording.open_stream(
         rrd=args.rrd,
         spawn=args.spawn,
@@ -159,15 +180,9 @@ def _run_recorded(
         scenario_text=recording.scenario_document(sim.scenario.path, given_overrides(args)),
         frames=camera.render if camera is not None else None,
     )
-    try:
-        result = sim.run(observers=[*observers, recorder], progress=True, spill=observers[0].spill)
-    finally:
-        # Also after Ctrl-C (run() returns normally, marked interrupted) or an error: the
-        # buffered series are sent and the file gets its footer, so it loads.
-        failure = recorder.close()
-        if camera is not None:
-            camera.close()
-    return result, failure
+    # First: the recording is finished before the camera it reads goes.
+    closers.insert(0, recorder.close)
+    return sim.run(observers=[*observers, recorder], progress=True, spill=observers[0].spill)
 
 
 def _print_summary(summary: dict[str, Any], out_dir: Path, written: bool = True) -> None:

@@ -62,21 +62,31 @@ def add_video_options(group: Any) -> None:
     )
 
 
-def check_video_file(path: Path) -> None:
-    """Reject, before the run, a video path of the wrong kind or with no encoder for it."""
+def check_video_file(path: Path, flag: str = "--video") -> None:
+    """Reject, before the run, a video path of the wrong kind, not writable, or with no
+    encoder for it; an existing file at ``path`` is left as it is.
+    """
+    import tempfile
+
+    from masnet_mj.output import probe_file
     from masnet_mj.video import SUFFIXES, open_writer
 
     if path.suffix.lower() not in SUFFIXES:
         raise OutputError(f"{path}: a video must end in .mp4 or .gif")
     if path.is_dir():
         raise OutputError(f"{path}: is a folder")
+    probe_file(path, flag)  # creatable or replaceable, tried for real
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
+        # The encoder, tried on a file of its own: imageio writes nothing until a frame.
+        fd, trial = tempfile.mkstemp(dir=path.parent, prefix=".masnet-probe-", suffix=path.suffix)
+        os.close(fd)
     except OSError as exc:
-        raise OutputError(f"{path}: cannot be written ({exc.strerror})") from None
-    # Opening a writer tries the encoder and the path; imageio writes nothing until a frame.
-    open_writer(path, 1.0).close()
-    path.unlink(missing_ok=True)
+        raise OutputError(f"{flag} {path}: cannot be written ({exc.strerror})") from None
+    try:
+        open_writer(Path(trial), 1.0).close()
+    finally:
+        Path(trial).unlink(missing_ok=True)
 
 
 def check_video_options(args: argparse.Namespace) -> bool:
@@ -147,11 +157,17 @@ def add_parser(sub: Any) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Write the video; returns the exit status."""
+    from masnet_mj.output import check_distinct, writing
+
     if not args.rrd.is_file():
         raise OutputError(f"{args.rrd}: no such recording")
+    check_distinct(
+        None, None, video=args.out, inputs=[("the recording", args.rrd)], video_flag="--out"
+    )
     versions.check_supported("rerun-sdk", "masnet-mj video")
-    check_video_file(args.out)
-    frames = write_video_of_recording(args.rrd, args.out, args.fps)
+    check_video_file(args.out, "--out")
+    with writing(f"--out {args.out}"):
+        frames = write_video_of_recording(args.rrd, args.out, args.fps)
     print(f"wrote {args.out} ({frames} frames)")
     return 0
 
@@ -176,7 +192,11 @@ def write_video_of_recording(rrd: Path, out: Path, fps: float | None) -> int:
     from masnet_mj.recording.readback import latest, read_layers
     from masnet_mj.video import open_writer, overlay, pixels_per_metre, to_pixels
 
-    layers = read_layers(rrd)
+    try:
+        layers = read_layers(rrd)
+    except Exception as exc:  # rerun's own errors for a file that is not a whole recording
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise OutputError(f"{rrd}: not a readable recording ({reason})") from None
     if not layers.frames:
         raise OutputError(f"{rrd}: holds no camera frames; record it with --render")
     times = np.array([t for t, _ in layers.frames], dtype=np.int64)

@@ -60,10 +60,17 @@ def load_task(task: Task) -> Any:
 
 
 def completed_summary(folder: Path, scenario: Any) -> dict[str, Any] | None:
-    """The summary of the complete run of ``scenario`` that ``folder`` holds, else None.
+    """The summary of the complete run of ``scenario`` that ``folder`` holds, else None."""
+    summary = folder_summary(folder, scenario)
+    return summary if summary is not None and summary.get("status") == "complete" else None
+
+
+def folder_summary(folder: Path, scenario: Any) -> dict[str, Any] | None:
+    """The summary of the run of ``scenario`` (whatever its status) ``folder`` holds, else None.
 
     Both ``scenario.toml`` files are compared as parsed TOML: their comments (the header, the
-    keys left unset) do not count, every value does.
+    keys left unset) do not count, every value does. A folder holding another scenario's run
+    (an earlier sweep with another ``--duration``) holds nothing of this task.
     """
     from masnet_mj.scenario import scenario_toml
 
@@ -72,7 +79,7 @@ def completed_summary(folder: Path, scenario: Any) -> dict[str, Any] | None:
         stored = tomllib.loads((folder / "scenario.toml").read_text(encoding="utf-8"))
     except (OSError, ValueError):  # missing, half a file from an older version, not JSON
         return None
-    if not isinstance(summary, dict) or summary.get("status") != "complete":
+    if not isinstance(summary, dict) or summary.get("status") not in STATUSES:
         return None
     if stored != tomllib.loads(scenario_toml(scenario)):
         return None
@@ -108,12 +115,16 @@ def _run(task: Task, scenario: Any, folder: Path) -> dict[str, Any]:
     from masnet_mj.output import RunFolder, provenance
     from masnet_mj.simulation import Simulation
 
-    sim = Simulation(scenario)
-    run_folder = RunFolder(folder, provenance(task.typed()))
-    run_folder.begin(sim.info)
-    result = sim.run(observers=[run_folder], spill=run_folder.spill)
-    with stopping.deferred():
-        summary = run_folder.finish(result)
+    run_folder = RunFolder(folder, provenance(task.typed()), flag="run folder")
+    run_folder.open()  # the lock first: another sweep writing this run is refused
+    try:
+        sim = Simulation(scenario)
+        run_folder.begin(sim.info)
+        result = sim.run(observers=[run_folder], spill=run_folder.spill)
+        with stopping.deferred():
+            summary = run_folder.finish(result)
+    finally:
+        run_folder.release()
     reason = result.stop_reason
     if result.status == "interrupted":
         reason = f"stopped by {signal.Signals(result.stop_signal or signal.SIGINT).name}"

@@ -12,7 +12,7 @@ sweep was stopped.
 
 from __future__ import annotations
 
-import json
+import contextlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,10 +21,10 @@ from typing import Any
 from masnet_mj import stopping
 from masnet_mj.exceptions import MasnetError
 from masnet_mj.experiments import backends
-from masnet_mj.experiments.runner import record, scalars
+from masnet_mj.experiments.runner import folder_summary, load_task, record, scalars
 from masnet_mj.experiments.spec import SweepSpec, Task, label_scenarios, parse_grid, parse_seeds
 from masnet_mj.experiments.tables import aggregate_rows, paired_rows, runs_rows, write_table
-from masnet_mj.output import json_text, probe_folder, provenance, write_atomic
+from masnet_mj.output import Transaction, json_text, probe_folder, provenance, write_atomic, writing
 from masnet_mj.scenario import SECTIONS, Scenario, load_scenario, resolve_scenario
 from masnet_mj.scenario.values import public_fields
 
@@ -130,8 +130,27 @@ def run_sweep(
         backends.ray_module()  # fails now, before any file is written
     jobs = jobs or backends.default_jobs()
     probe_folder(out, "--out")
+    # One sweep per folder: a second is refused. The sweep's own files are written one by one
+    # (each atomically) and its runs each in a transaction of its own: nothing to stage.
+    lock = Transaction(out, "--out")
+    lock.open(stage=False)
+    try:
+        return _sweep(spec, out, jobs, backend, ray_address, progress)
+    finally:
+        lock.release()
+
+
+def _sweep(
+    spec: SweepSpec,
+    out: Path,
+    jobs: int,
+    backend: str,
+    ray_address: str | None,
+    progress: bool,
+) -> SweepOutcome:
     document = spec.document() | {"backend": backend, "jobs": jobs, "ray_address": ray_address}
-    write_atomic(out / "sweep.json", json_text(document | {"provenance": provenance()}))
+    with writing(f"--out {out}"):
+        write_atomic(out / "sweep.json", json_text(document | {"provenance": provenance()}))
     tasks = spec.tasks()
     runs_dir = str((out / "runs").resolve())
     records: dict[str, dict[str, Any]] = {}
@@ -140,9 +159,9 @@ def run_sweep(
         if task.run_id not in records:
             records[task.run_id] = _not_recorded(task, Path(runs_dir))
     columns, rows = runs_rows(spec, tasks, records)
-    with stopping.deferred():
+    with stopping.deferred() as held, writing(f"--out {out}"):
         write_tables(out, spec, columns, rows)
-    return SweepOutcome(columns, rows, signum)
+    return SweepOutcome(columns, rows, signum if signum is not None else next(iter(held), None))
 
 
 def _execute(
@@ -174,12 +193,17 @@ def _execute(
 
 
 def _not_recorded(task: Task, runs_dir: Path) -> dict[str, Any]:
-    """The record of a task the stopped sweep has no answer for: its folder's, or not run."""
-    try:
-        summary = json.loads((runs_dir / task.run_id / "summary.json").read_text("utf-8"))
-    except (OSError, ValueError):
+    """The record of a task the stopped sweep has no answer for: its folder's, or not run.
+
+    Only a run of the task's own resolved scenario counts: the folder may hold an earlier
+    sweep's run of another one (another ``--duration``, another ``--set``).
+    """
+    summary = None
+    with contextlib.suppress(MasnetError):
+        summary = folder_summary(runs_dir / task.run_id, load_task(task))
+    if summary is None:
         return record(task, "interrupted", "not run: the sweep was stopped")
-    status = summary.get("status", "interrupted")
+    status = summary["status"]
     return {**record(task, status, "stopped with the sweep", summary), "summary": scalars(summary)}
 
 

@@ -1,6 +1,14 @@
 """Writing what runs produce: path checks, strict atomic files, a run's folder."""
 
-from masnet_mj.output.files import csv_cell, json_text, strict, write_atomic
+from masnet_mj.output.files import (
+    DISK_ERRORS,
+    csv_cell,
+    json_text,
+    strict,
+    write_atomic,
+    write_error,
+    writing,
+)
 from masnet_mj.output.paths import (
     RUN_FILES,
     check_distinct,
@@ -8,14 +16,27 @@ from masnet_mj.output.paths import (
     inside,
     probe_file,
     probe_folder,
+    same_file,
 )
 from masnet_mj.output.provenance import provenance
-from masnet_mj.output.run_folder import RunFolder, csv_header, write_metrics, write_run
+from masnet_mj.output.run_folder import (
+    RunFolder,
+    check_rerun,
+    csv_header,
+    write_metrics,
+    write_run,
+)
+from masnet_mj.output.transaction import STAGING, FolderBusy, Transaction
 
 __all__ = [
+    "DISK_ERRORS",
     "RUN_FILES",
+    "STAGING",
+    "FolderBusy",
     "RunFolder",
+    "Transaction",
     "check_distinct",
+    "check_rerun",
     "csv_cell",
     "csv_header",
     "distinct_folders",
@@ -24,8 +45,11 @@ __all__ = [
     "probe_file",
     "probe_folder",
     "provenance",
+    "same_file",
     "strict",
     "write_atomic",
+    "write_error",
     "write_metrics",
     "write_run",
+    "writing",
 ]

@@ -24,6 +24,7 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
+from masnet_mj.output.files import ordinary_mode
 from masnet_mj.tick import RunInfo, TickState
 
 _PARTS = {
@@ -94,6 +95,7 @@ class TrajectoryWriter:
         try:
             with os.fdopen(fd, "wb") as handle:
                 np.savez(handle, allow_pickle=False, **arrays)
+            os.chmod(tmp, ordinary_mode())
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
