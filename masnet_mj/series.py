@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 from typing import BinaryIO
 
@@ -28,7 +29,9 @@ class SeriesAccumulator:
 
     In memory, storage grows by doubling (O(1) per row, no Python list per column). With a
     ``spill`` file, rows are appended to it in blocks of ``block_rows`` and read back through a
-    memory map, so a run of any length holds one block in memory.
+    memory map, so a run of any length holds one block in memory. A spill that fails (a full
+    disk) moves the rows back into memory and goes on there: the run still ends with its
+    result.
 
     Args:
         n_robots: Workload columns per row.
@@ -42,8 +45,14 @@ class SeriesAccumulator:
         self._in_block = 0
         self._rows = 0
         self._spill = spill
-        self._file: BinaryIO | None = open(spill, "wb") if spill else None
+        self._spilled = 0  # rows in the spill file, flushed
+        self._file: BinaryIO | None = None
         self._table: np.ndarray | None = None
+        if spill is not None:
+            try:
+                self._file = open(spill, "wb")
+            except OSError:
+                self._to_memory()
 
     def __len__(self) -> int:
         return self._rows
@@ -85,18 +94,40 @@ class SeriesAccumulator:
 
     def _write_block(self) -> None:
         assert self._file is not None
-        self._file.write(self._block[: self._in_block].tobytes())
+        try:
+            self._file.write(self._block[: self._in_block].tobytes())
+            self._file.flush()
+        except OSError:
+            self._to_memory()
+            return
+        self._spilled += self._in_block
         self._in_block = 0
+
+    def _to_memory(self) -> None:
+        """Read the flushed rows back and keep every row in memory from now on."""
+        spilled = np.zeros((0, self.width))
+        if self._file is not None:
+            with contextlib.suppress(OSError):
+                self._file.close()  # what it still buffers is in the block too
+            self._file = None
+        if self._spill is not None and self._spilled:
+            spilled = np.fromfile(self._spill, dtype=np.float64, count=self._spilled * self.width)
+            spilled = spilled.reshape(self._spilled, self.width)
+        if self._spill is not None:
+            with contextlib.suppress(OSError):
+                self._spill.unlink(missing_ok=True)
+        self._block = np.concatenate([spilled, self._block[: self._in_block], self._block])
+        self._in_block, self._spill = self._rows, None
 
     def table(self) -> np.ndarray:
         """Every row so far. Shape (T, len(SCALARS) + n); read-only when spilled."""
         if self._table is None:
             if self._spill is None:
                 self._table = self._block[: self._rows]
+            elif self._file is not None and self._in_block:
+                self._write_block()
+                return self.table()  # spilled, or back in memory if the disk was full
             else:
-                if self._file is not None:
-                    self._write_block()
-                    self._file.flush()
                 self._table = (
                     np.memmap(
                         self._spill, dtype=np.float64, mode="r", shape=(self._rows, self.width)
@@ -117,6 +148,7 @@ class SeriesAccumulator:
     def close(self) -> None:
         """Close the spill file (its rows stay readable through :meth:`table` until deleted)."""
         if self._file is not None:
-            self.table()
+            self.table()  # back in memory, with no file, if the last block did not fit
+        if self._file is not None:
             self._file.close()
             self._file = None

@@ -91,9 +91,11 @@ def test_ctrl_c_leaves_loadable_recording_and_interrupted_summary(tmp_path: Path
         text=True,
     )
     try:
-        # The static part is ~40 kB; past 150 kB the loop has logged frames.
+        # The static part is ~40 kB; past 150 kB the loop has logged frames. The recording
+        # grows beside its name until it is complete.
+        partial = rrd.with_name(f".{rrd.name}.partial")
         deadline = time.monotonic() + 120
-        while not (rrd.exists() and rrd.stat().st_size > 150_000):
+        while not (partial.exists() and partial.stat().st_size > 150_000):
             assert child.poll() is None, child.communicate()
             assert time.monotonic() < deadline, "the recording never grew"
             time.sleep(0.1)

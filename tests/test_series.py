@@ -31,3 +31,45 @@ def test_a_spilled_run_gives_the_same_result(scenario_dir, tmp_path):
         "safety_solve_ms_mean": 0,
     }
     np.testing.assert_array_equal(plain.workloads, spilled.workloads)
+
+
+class _FillingFile:
+    """A spill file on a disk that fills after ``room`` bytes: the write that overflows fails
+    after writing part of its bytes, as a real one does."""
+
+    def __init__(self, path, room):
+        self.handle, self.room = open(path, "wb"), room
+
+    def write(self, data):
+        if len(data) > self.room:
+            self.handle.write(data[: self.room])
+            self.room = 0
+            raise OSError(28, "No space left on device")
+        self.room -= len(data)
+        return self.handle.write(data)
+
+    def flush(self):
+        self.handle.flush()
+
+    def close(self):
+        self.handle.close()
+
+
+def test_a_spill_that_fills_the_disk_keeps_every_row_in_memory(scenario_dir, tmp_path):
+    states = []
+    sim = Simulation(load_scenario(scenario_dir / "paper-dynamic-consensus.toml", duration=2.0))
+    sim.run(observers=[states.append])
+    memory = SeriesAccumulator(sim.n)
+    for state in states:
+        memory.add(state)
+    for room_blocks in (0, 1, 3):
+        spill = tmp_path / f"rows{room_blocks}.f64"
+        spilled = SeriesAccumulator(sim.n, spill=spill, block_rows=7)
+        row_bytes = 8 * spilled.width
+        # room for whole blocks and half a row more: the failing write writes part of it
+        spilled._file = _FillingFile(spill, room_blocks * 7 * row_bytes + row_bytes // 2)
+        for state in states:
+            spilled.add(state)
+        spilled.close()
+        assert len(spilled) == len(states) == 101 and not spill.exists()  # back in memory
+        np.testing.assert_array_equal(spilled.table(), memory.table())

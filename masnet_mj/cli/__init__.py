@@ -75,6 +75,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except MasnetError as exc:
         print(f"masnet-mj: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except OSError as exc:
+        from masnet_mj.output import DISK_ERRORS, write_error
+
+        if exc.errno not in DISK_ERRORS:
+            raise
+        # A write no command expected to fail (the disk filled under it): still one line.
+        print(f"masnet-mj: {write_error(exc, str(exc.filename or 'a file'))}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt as exc:
         # Outside the loop (loading, building the world): nothing ran. The loop itself stops
         # cleanly and returns a result marked as interrupted, and writing holds signals.

@@ -137,6 +137,9 @@ def _check_recording_options(args: argparse.Namespace) -> bool:
         return False
     if args.rrd_hz is not None and not (args.rrd_hz > 0 and args.rrd_hz < float("inf")):
         raise OutputError(f"--rrd-hz: must be a positive number of Hz, got {args.rrd_hz}")
+    # Rerun's own log lines (its file writer's errors) would reach the terminal raw: the run
+    # reports a failed recording in one line of its own. RUST_LOG=warn shows them again.
+    os.environ.setdefault("RUST_LOG", "off")
     # Before anything is written, and before the rerun module is imported: a release outside
     # the tested range may not even import.
     versions.check_supported("rerun-sdk", "--rrd" if args.rrd is not None else "--spawn")
@@ -167,8 +170,11 @@ def _run_recorded(
             print(f"masnet-mj: --render: {exc}; recording without frames", file=sys.stderr)
     if camera is not None:
         closers.append(lambda: camera.close())
+    # Recorded beside its name and renamed into place once complete: a failed or killed
+    # recording never stands in for a previous one at the name given.
+    partial = None if args.rrd is None else args.rrd.with_name(f".{args.rrd.name}.partial")
     stream = recording.open_stream(
-        rrd=args.rrd,
+        rrd=partial,
         spawn=args.spawn,
         name=sim.scenario.name,
         layout=recording.blueprint(camera=camera is not None, arena_size=sim.info.arena_size),
@@ -181,8 +187,29 @@ def _run_recorded(
         frames=camera.render if camera is not None else None,
     )
     # First: the recording is finished before the camera it reads goes.
-    closers.insert(0, recorder.close)
+    closers.insert(0, lambda: _close_recording(recorder, partial, args.rrd))
     return sim.run(observers=[*observers, recorder], progress=True, spill=observers[0].spill)
+
+
+def _close_recording(recorder: Any, partial: Path | None, rrd: Path | None) -> str | None:
+    """Close the recorder, move the recording into place; None, or why it failed (one line)."""
+    from masnet_mj.output import disk_full, write_error
+
+    failure = recorder.close()
+    if partial is None or rrd is None:
+        return failure
+    if failure is None:
+        try:
+            os.replace(partial, rrd)
+        except OSError as exc:
+            failure = write_error(exc, f"--rrd {rrd}")
+    if failure is not None:
+        if disk_full(rrd.parent):  # Rerun's writer thread only says that it stopped
+            failure = f"--rrd {rrd}: cannot be written (No space left on device)"
+        else:
+            failure = f"--rrd {rrd}: {failure}"
+        partial.unlink(missing_ok=True)
+    return failure
 
 
 def _print_summary(summary: dict[str, Any], out_dir: Path, written: bool = True) -> None:

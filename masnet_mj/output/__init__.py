@@ -12,6 +12,7 @@ from masnet_mj.output.files import (
 from masnet_mj.output.paths import (
     RUN_FILES,
     check_distinct,
+    disk_full,
     distinct_folders,
     inside,
     probe_file,
@@ -39,6 +40,7 @@ __all__ = [
     "check_rerun",
     "csv_cell",
     "csv_header",
+    "disk_full",
     "distinct_folders",
     "inside",
     "json_text",

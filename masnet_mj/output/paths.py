@@ -46,6 +46,13 @@ def _free_bytes(path: Path) -> int | None:
     return stats.f_bavail * stats.f_frsize
 
 
+def disk_full(folder: Path) -> bool:
+    """Whether ``folder``'s file system has less than :data:`MIN_FREE_BYTES` free (the likely
+    reason of a writer thread's failure that only says it stopped)."""
+    free = _free_bytes(folder)
+    return free is not None and free < MIN_FREE_BYTES
+
+
 def _reason(exc: BaseException) -> str:
     if isinstance(exc, ValueError):  # os functions reject a NUL byte with ValueError
         return "contains a NUL byte"
@@ -100,7 +107,10 @@ def probe_folder(folder: Path, flag: str, shown: Path | None = None) -> None:
 
 
 def probe_file(path: Path, flag: str) -> None:
-    """Fail unless ``path`` can be created or replaced; leave no trace.
+    """Fail unless ``path`` can be created or replaced, on a disk with room; leave no trace.
+
+    Only a regular file (or a new one) is an output: a device (``/dev/full``, ``/dev/null``)
+    or a pipe would take the recording nowhere, or fail half way.
 
     Raises:
         OutputError: ``--rrd PATH: reason``.
@@ -110,14 +120,15 @@ def probe_file(path: Path, flag: str) -> None:
         if resolved.is_dir():
             raise OutputError(f"{flag} {path}: is a folder")
         if resolved.exists():
+            if not resolved.is_file():
+                raise OutputError(f"{flag} {path}: is not a regular file")
             if not os.access(resolved, os.W_OK):
                 raise OutputError(f"{flag} {path}: cannot be written (permission denied)")
-            return
     except (OSError, ValueError) as exc:
         raise OutputError(f"{flag} {path}: cannot be written ({_reason(exc)})") from None
-    if not resolved.parent.is_dir():
-        # Creating the folders and a file in them is what the probe of the folder tries.
-        probe_folder(resolved.parent, flag, shown=path)
+    # Creating the folders and a file in them, with room to spare, is the folder's probe.
+    probe_folder(resolved.parent, flag, shown=path)
+    if resolved.exists():
         return
     try:
         with open(resolved, "xb"):

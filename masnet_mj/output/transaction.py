@@ -61,6 +61,7 @@ class Transaction:
         self.flag = flag
         self.results = tuple(results)
         self._fd: int | None = None
+        self._created = False
 
     @property
     def staging(self) -> Path:
@@ -82,6 +83,7 @@ class Transaction:
             OutputError: The folder cannot be created or locked.
         """
         try:
+            self._created = not self.folder.exists()
             self.folder.mkdir(parents=True, exist_ok=True)
             self._fd = os.open(self.folder, os.O_RDONLY)
         except OSError as exc:
@@ -133,6 +135,7 @@ class Transaction:
         os.replace(tmp, marker)
         self._move(ordered)
         _remove(self.staging)
+        self._created = False  # it holds a run now
 
     def _move(self, names: list[str]) -> None:
         # The old summary first: from here until the new one lands the folder claims no run.
@@ -152,10 +155,14 @@ class Transaction:
                 _remove(self.staging)
 
     def release(self) -> None:
-        """Drop an uncommitted staging folder and let another writer in."""
+        """Drop an uncommitted staging folder (and the folder, if this writer created it and
+        it is empty) and let another writer in."""
         if self._fd is None:
             return
         self.abort()
+        if self._created:
+            with contextlib.suppress(OSError):
+                self.folder.rmdir()  # only if empty
         if fcntl is not None:
             with contextlib.suppress(OSError):
                 fcntl.flock(self._fd, fcntl.LOCK_UN)

@@ -46,10 +46,19 @@ def open_stream(
         except (OSError, ValueError) as exc:
             raise OutputError(f"{rrd}: cannot be written ({exc})") from None
     if sinks:
-        rec.set_sinks(*sinks, default_blueprint=layout)
+        try:
+            rec.set_sinks(*sinks, default_blueprint=layout)
+        except RuntimeError as exc:  # Rerun's own words: "Failed to encode LogMsg: ..."
+            raise OutputError(f"--rrd {rrd}: cannot be written ({_reason(exc)})") from None
     if name:
         rec.send_recording_name(name)
     return rec
+
+
+def _reason(exc: BaseException) -> str:
+    """The last clause of Rerun's message (``... Failed to write: No space left on device``)."""
+    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return text.rsplit(": ", 1)[-1].split(" (os error")[0]
 
 
 def scenario_document(path: str, overrides: Sequence[str] = ()) -> str:
