@@ -97,3 +97,61 @@ def test_a_signal_while_the_world_is_built_is_an_interruption(tmp_path):
     process.send_signal(signal.SIGTERM)
     _, err = process.communicate(timeout=60)
     assert process.returncode == 143 and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("first", "second"),
+    [
+        (signal.SIGTERM, signal.SIGTERM),
+        (signal.SIGINT, signal.SIGINT),
+        (signal.SIGTERM, signal.SIGINT),
+    ],
+)
+@pytest.mark.parametrize("during", ["recorder", "folder"])
+def test_a_signal_while_the_files_are_closed_waits_for_them(
+    tmp_path, monkeypatch, capsys, first, second, during
+):
+    """A stop signal, and a second one while the recording is closed or the folder written:
+    every file is still finished (the second signal only waits)."""
+    from masnet_mj.cli import main
+    from masnet_mj.output import run_folder
+    from masnet_mj.recording import recorder
+    from masnet_mj.simulation import Simulation
+
+    real_run, real_close = Simulation.run, recorder.Recorder.close
+    real_commit = run_folder.RunFolder._commit
+
+    def run_then_stop(self, *args, **kwargs):
+        def stop(state):
+            if state.tick == 3:  # during the run: it stops after this tick
+                os.kill(os.getpid(), first)
+
+        kwargs["observers"] = [*kwargs.get("observers", []), stop]
+        return real_run(self, *args, **kwargs)
+
+    def close_with_signal(self):
+        os.kill(os.getpid(), second)
+        return real_close(self)
+
+    def commit_with_signal(self, result):
+        os.kill(os.getpid(), second)
+        return real_commit(self, result)
+
+    monkeypatch.setattr(Simulation, "run", run_then_stop)
+    if during == "recorder":
+        monkeypatch.setattr(recorder.Recorder, "close", close_with_signal)
+    else:
+        monkeypatch.setattr(run_folder.RunFolder, "_commit", commit_with_signal)
+    out, rrd = tmp_path / "out", tmp_path / "run.rrd"
+    code = main(["run", str(SCENARIO), "--out", str(out), "--rrd", str(rrd), "--duration", "5"])
+    assert code == 128 + first
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+    assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "run.rrd"]  # no .partial
+    verify = subprocess.run(
+        [sys.executable, "-m", "rerun_cli", "rrd", "verify", str(rrd)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert verify.returncode == 0, verify.stderr
