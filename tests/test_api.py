@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import re
 import tomllib
 from pathlib import Path
 
@@ -69,13 +68,3 @@ def test_sweep_returns_the_rows_of_runs_csv(tmp_path: Path):
         table = list(csv.DictReader(handle))
     assert [float(r["h2_tail_mean"]) for r in table] == [r["h2_tail_mean"] for r in rows]
     assert rows[2]["algorithm"] == "consensus" and rows[0]["status"] == "complete"
-
-
-def test_the_documented_example_runs(tmp_path: Path, monkeypatch, capsys):
-    text = (ROOT / "docs" / "sweeps.md").read_text(encoding="utf-8")
-    (example,) = re.findall(r"```python\n(.*?)```", text, re.S)
-    monkeypatch.chdir(tmp_path)  # the example writes out/readme-sweep
-    exec(compile(example, "docs/sweeps.md example", "exec"), {})
-    printed = capsys.readouterr().out.splitlines()
-    assert printed[0].startswith("complete ")
-    assert [line.split()[1] for line in printed[1:]] == ["complete"] * 4

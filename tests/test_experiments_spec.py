@@ -109,3 +109,16 @@ def test_every_task_has_its_own_run_id():
     ]
     assert len({t.run_id for t in tasks}) == 8
     assert tasks[2].overrides == ("policy.rate=5.0", "robots.count=6")
+
+
+def test_seeds_are_bounded_before_any_list_is_built():
+    from masnet_mj.experiments.spec import MAX_SEEDS
+
+    assert len(parse_seeds(f"0-{MAX_SEEDS - 1}")) == MAX_SEEDS
+    # 10**11 seeds would take terabytes as a list: this test would not finish if they were listed
+    for text, count in ((f"0-{MAX_SEEDS}", MAX_SEEDS + 1), ("0-100000000000", 100000000001)):
+        with pytest.raises(MasnetError) as caught:
+            parse_seeds(text)
+        assert str(caught.value) == f"--seeds: {count} seeds; a sweep takes at most {MAX_SEEDS}"
+    with pytest.raises(MasnetError, match="seed 3 is given twice"):
+        parse_seeds("0-5,3")

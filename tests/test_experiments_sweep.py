@@ -191,3 +191,32 @@ def test_a_stopped_sweep_counts_only_runs_of_its_own_scenario(tmp_path: Path):
         assert [r["status"] for r in records] == [status, status]
         if status == "interrupted":  # another sweep's runs, not this one's
             assert {r["reason"] for r in records} == {"not run: the sweep was stopped"}
+
+
+def test_sighup_to_the_sweeps_process_group_is_a_stop(tmp_path: Path):
+    """A closed terminal: every process of the group gets SIGHUP, the helpers too."""
+    command = [sys.executable, "-m", "masnet_mj", "sweep", "paper-static-cvt", "--seeds", "0-5"]
+    command += ["--duration", "60", "--out", str(tmp_path), "--jobs", "2"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    process = subprocess.Popen(
+        command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+    )
+    deadline = time.monotonic() + 60
+    while not list((tmp_path / "runs").glob("*/.masnet-staging/metrics.partial.csv")):
+        assert time.monotonic() < deadline and process.poll() is None
+        time.sleep(0.1)
+    os.killpg(process.pid, signal.SIGHUP)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 128 + signal.SIGHUP
+    assert b"Traceback" not in err and b"BrokenProcessPool" not in err
+    rows = _table(tmp_path / "runs.csv")
+    assert {r["status"] for r in rows} <= {"complete", "interrupted"}
+    started = [r for r in rows if r["folder"]]
+    assert started and {r["reason"] for r in started if r["status"] != "complete"} <= {
+        "stopped by SIGHUP",
+        "stopped by SIGTERM",  # the sweep forwards SIGTERM to the workers it stops
+    }
+    # a task that would only start after the stop is not run: no folder of tick 0 alone
+    for row in started:
+        summary = (tmp_path / row["folder"] / "summary.json").read_text()
+        assert '"sim_time_s": 0.0' not in summary

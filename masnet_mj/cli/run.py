@@ -74,10 +74,13 @@ def main(args: argparse.Namespace) -> int:
 def _run(sim: Any, folder: Any, video: Any, args: argparse.Namespace, recording: bool) -> int:
     """Run, then close the recorder and the video and write the folder, signals held."""
     from masnet_mj import stopping
+    from masnet_mj.output import ran
 
     observers: list[Any] = [folder] if video is None else [folder, video]
     closers: list[Any] = [] if video is None else [video.close]
     result = None
+    summary: dict[str, Any] = {}
+    failures: list[str] = []
     try:
         if not recording:
             # Recording off: the rerun module is never imported and no recorder runs.
@@ -89,13 +92,16 @@ def _run(sim: Any, folder: Any, video: Any, args: argparse.Namespace, recording:
         # recording gets its footer, the video its trailer, and a second signal waits.
         with stopping.deferred() as held:
             failures = [failure for close in closers if (failure := close()) is not None]
-            write_failure = None
-            if result is not None:
+            if result is not None and ran(result):
                 try:
                     summary = folder.finish(result)
                 except MasnetError as exc:  # a full disk, a folder removed under us
-                    summary, write_failure = result.summary(), str(exc)
-    return _finish(result, summary, folder, args, [*filter(None, [write_failure]), *failures], held)
+                    summary, failures = result.summary(), [str(exc), *failures]
+    if not ran(result):
+        # Stopped as it started: the folder keeps its previous run.
+        print(f"masnet-mj: interrupted before the first tick; {folder.path} kept", file=sys.stderr)
+        return exit_status(result, held)
+    return _finish(result, summary, folder, args, failures, held)
 
 
 def _finish(

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from masnet_mj.experiments.spec import Task
+from masnet_mj.stopping import STOP_SIGNALS
 
 #: The statuses of a run in ``runs.csv``.
 STATUSES = ("complete", "interrupted", "diverged", "failed")
@@ -112,7 +113,7 @@ def execute(task: Task, runs_dir: str) -> dict[str, Any]:
 
 def _run(task: Task, scenario: Any, folder: Path) -> dict[str, Any]:
     from masnet_mj import stopping
-    from masnet_mj.output import RunFolder, provenance
+    from masnet_mj.output import RunFolder, provenance, ran
     from masnet_mj.simulation import Simulation
 
     run_folder = RunFolder(folder, provenance(task.typed()), flag="run folder")
@@ -121,6 +122,8 @@ def _run(task: Task, scenario: Any, folder: Path) -> dict[str, Any]:
         sim = Simulation(scenario)
         run_folder.begin(sim.info)
         result = sim.run(observers=[run_folder], spill=run_folder.spill)
+        if not ran(result):  # started after the sweep was stopped: the folder stays as it was
+            return record(task, "interrupted", "not run: the sweep was stopped")
         with stopping.deferred():
             summary = run_folder.finish(result)
     finally:
@@ -138,5 +141,5 @@ def ignore_stop_signals() -> None:
     would break). During a run the simulation installs its own handlers, and the run ends
     interrupted, its folder written.
     """
-    for signum in (signal.SIGINT, signal.SIGTERM):
+    for signum in STOP_SIGNALS:  # SIGINT, SIGTERM and SIGHUP (a closed terminal)
         signal.signal(signum, signal.SIG_IGN)

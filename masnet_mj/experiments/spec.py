@@ -8,6 +8,7 @@ sweep share one.
 
 from __future__ import annotations
 
+import collections
 import hashlib
 import itertools
 import re
@@ -20,6 +21,9 @@ from masnet_mj.exceptions import MasnetError
 UNSAFE = re.compile(r"[^A-Za-z0-9._=+-]")
 #: Longest grid slug kept as written; a longer one is replaced by a hash.
 MAX_SLUG = 80
+#: The most seeds a ``--seeds`` list may hold (a sweep of one scenario over 10 000 seeds is
+#: already hours of runs; a typo such as ``0-100000000`` must not take gigabytes first).
+MAX_SEEDS = 10_000
 #: The slug of the one grid point of a sweep without ``--grid``.
 BASE_SLUG = "base"
 
@@ -30,13 +34,17 @@ GridPoint = tuple[tuple[str, str], ...]
 def parse_seeds(text: str) -> list[int]:
     """``"0-19"``, ``"0,3,5"`` or a mix (``"0-4,10"``) as a list of seeds, in the order given.
 
+    At most :data:`MAX_SEEDS` seeds, counted before any list is built (``0-100000000`` is
+    refused at once, not after taking the memory of its list).
+
     Raises:
-        MasnetError: ``--seeds: ...`` for a malformed item, a reversed range or a repeated seed.
+        MasnetError: ``--seeds: ...`` for a malformed item, a reversed range, a repeated seed
+            or too many seeds.
     """
-    seeds: list[int] = []
+    ranges: list[tuple[int, int]] = []
     for item in text.split(","):
         item = item.strip()
-        match = re.fullmatch(r"(\d+)(?:-(\d+))?", item)
+        match = re.fullmatch(r"(\d{1,18})(?:-(\d{1,18}))?", item)
         if match is None:
             raise MasnetError(
                 f"--seeds: {item!r} is not a seed or a range (expected e.g. 0-19 or 0,3,5)"
@@ -45,8 +53,12 @@ def parse_seeds(text: str) -> list[int]:
         last = int(match.group(2)) if match.group(2) is not None else first
         if last < first:
             raise MasnetError(f"--seeds: {item!r} is a reversed range")
-        seeds.extend(range(first, last + 1))
-    repeated = sorted({s for s in seeds if seeds.count(s) > 1})
+        ranges.append((first, last))
+    count = sum(last - first + 1 for first, last in ranges)
+    if count > MAX_SEEDS:
+        raise MasnetError(f"--seeds: {count} seeds; a sweep takes at most {MAX_SEEDS}")
+    seeds = [seed for first, last in ranges for seed in range(first, last + 1)]
+    repeated = sorted(seed for seed, n in collections.Counter(seeds).items() if n > 1)
     if repeated:
         raise MasnetError(f"--seeds: seed {repeated[0]} is given twice")
     return seeds

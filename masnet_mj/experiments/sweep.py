@@ -120,6 +120,7 @@ def run_sweep(
     Raises:
         MasnetError: ``out`` cannot be written, an unknown backend, Ray missing.
     """
+    backends.refuse_in_worker_start_up()
     if backend not in backends.BACKENDS:
         raise MasnetError(
             f"--backend {backend}: unknown backend. Available: {', '.join(backends.BACKENDS)}"
@@ -128,6 +129,7 @@ def run_sweep(
         raise MasnetError(f"--jobs: must be at least 1, got {jobs}")
     if backend == "ray":
         backends.ray_module()  # fails now, before any file is written
+        backends.check_address(ray_address)
     jobs = jobs or backends.default_jobs()
     probe_folder(out, "--out")
     # One sweep per folder: a second is refused. The sweep's own files are written one by one

@@ -24,6 +24,7 @@ from masnet_mj.output.run_folder import (
     RunFolder,
     check_rerun,
     csv_header,
+    ran,
     write_metrics,
     write_run,
 )
@@ -47,6 +48,7 @@ __all__ = [
     "probe_file",
     "probe_folder",
     "provenance",
+    "ran",
     "same_file",
     "strict",
     "write_atomic",

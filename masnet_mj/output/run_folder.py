@@ -259,6 +259,15 @@ class RunFolder:
         self.transaction.release()
 
 
+def ran(result: RunResult) -> bool:
+    """Whether ``result`` is worth a folder: not a run stopped before its first step.
+
+    Such a run (a stop signal as it started, or a sweep's task that started after the sweep
+    was stopped) would replace a folder's previous run with one row of tick 0.
+    """
+    return result.status != "interrupted" or len(result.times) > 1
+
+
 def check_rerun(scenario: Scenario, folder: Path) -> None:
     """A scenario run from ``folder/scenario.toml`` must be that file's scenario unchanged.
 
