@@ -10,6 +10,7 @@ Example:
 from __future__ import annotations
 
 import json
+import os
 import tomllib
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -39,6 +40,12 @@ def toml_value(value: Any) -> str:
         return repr(value)
     if isinstance(value, list | tuple):
         return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, Mapping):  # a whole table, merged as --set section={...} is
+        return (
+            "{"
+            + ", ".join(f"{json.dumps(str(k))} = {toml_value(v)}" for k, v in value.items())
+            + "}"
+        )
     raise TypeError(f"cannot give {value!r} as a scenario value")
 
 
@@ -100,6 +107,11 @@ def resolve(
         return _from_raw(raw, items, seed, duration, scenario.path)
     if isinstance(scenario, Mapping):
         return _from_raw(dict(scenario), items, seed, duration, "<dict>")
+    if not isinstance(scenario, str | os.PathLike):
+        raise TypeError(
+            "scenario: expected a TOML file, a shipped scenario's name, a dict or a Scenario, "
+            f"got {type(scenario).__name__}"
+        )
     return load_scenario(resolve_scenario(scenario), items, seed=seed, duration=duration)
 
 
@@ -118,7 +130,9 @@ def run(
             or a :class:`Scenario`.
         seed: Replaces the scenario's seed.
         duration: Replaces its duration [s].
-        overrides: ``["policy.algorithm=consensus"]`` or ``{"policy.algorithm": "consensus"}``.
+        overrides: ``["policy.algorithm=consensus"]``, ``{"policy.algorithm": "consensus"}``
+            or a whole table, ``{"policy": {"algorithm": "consensus"}}`` (merged into the
+            scenario's, as ``--set 'policy={algorithm="consensus"}'`` is).
         observers: Called with every tick's :class:`~masnet_mj.tick.TickState`.
 
     Raises:

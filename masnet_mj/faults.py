@@ -111,9 +111,23 @@ def partition_working(
 
     Returns:
         Assignment to robot indices among all n; a failed robot has workload 0 and its own
-        position as centroid.
+        position as centroid. With no robot working, the sensors report to the nearest robot
+        of all and every workload is 0.
     """
     index = np.flatnonzero(working)
+    if len(index) == 0:
+        # Nobody works (all failed, or none joined yet): a valid state, and the run goes on.
+        # The sensors report to the nearest robot of all, so H1 still measures the coverage
+        # of where the robots stand; every workload is 0 and every target the robot itself.
+        everyone = np.arange(len(positions))
+        part = (
+            tracker.update(positions) if readings is None else tracker.update(positions, readings)
+        )
+        return Partition(
+            assignment=everyone[part.assignment],
+            masses=np.zeros(len(positions)),
+            centroids=positions.copy(),
+        )
     if readings is None:
         part = tracker.update(positions[index])
     else:

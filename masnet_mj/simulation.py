@@ -436,7 +436,9 @@ class Simulation:
         # A dropped sensor reads 0: it adds no workload and no weight to any centroid.
         readings = np.where(faults.reporting, readings, 0.0)
         part = partition_working(tracker, positions, faults.working, readings)
-        h1 = tracker.information_uncertainty(positions[faults.working])
+        # With nobody working the tracker partitioned all robots (faults.partition_working).
+        updated = positions[faults.working] if faults.working.any() else positions
+        h1 = tracker.information_uncertainty(updated)
         return readings, part, h1, metrics.workload_imbalance(part.masses[faults.working])
 
     def _served(

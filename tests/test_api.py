@@ -68,3 +68,21 @@ def test_sweep_returns_the_rows_of_runs_csv(tmp_path: Path):
         table = list(csv.DictReader(handle))
     assert [float(r["h2_tail_mean"]) for r in table] == [r["h2_tail_mean"] for r in rows]
     assert rows[2]["algorithm"] == "consensus" and rows[0]["status"] == "complete"
+
+
+@pytest.mark.parametrize("given", [0, 1, None, 2.5, b"paper-static-cvt"])
+def test_a_scenario_that_is_no_path_is_a_type_error(given, capsys):
+    with pytest.raises(TypeError, match=r"^scenario: expected a TOML file, a shipped scenario"):
+        masnet_mj.run(given)
+    with pytest.raises(TypeError, match=r"^load_scenario: path must be a str or a path, got "):
+        load_scenario(given)
+    assert capsys.readouterr() == ("", "")  # stdin untouched, stdout still open
+
+
+def test_overrides_take_a_whole_table_as_the_cli_does():
+    from masnet_mj.api import resolve
+
+    table = resolve("paper-static-cvt", overrides={"policy": {"algorithm": "consensus"}})
+    dotted = resolve("paper-static-cvt", overrides={"policy.algorithm": "consensus"})
+    cli = load_scenario(resolve_scenario("paper-static-cvt"), ["policy={algorithm='consensus'}"])
+    assert table == dotted == cli and table.policy.algorithm == "consensus"

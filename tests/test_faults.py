@@ -134,3 +134,33 @@ def test_failed_links_carry_no_workload(probability):
         assert failing == 0  # no neighbour to encroach on: every robot runs CVT
     else:
         assert 0.5 * intact < failing < 0.9 * intact
+
+
+@pytest.mark.parametrize(
+    "faults",
+    [
+        # nobody has joined yet
+        "[{kind='robot_joins', time=0.3, robot=0}, {kind='robot_joins', time=0.3, robot=1}]",
+        # everybody fails, one of them removed
+        "[{kind='robot_fails', time=0.1, robot=0}, "
+        "{kind='robot_fails', time=0.1, robot=1, remove=true}]",
+    ],
+)
+def test_a_team_with_nobody_working_runs_on(scenario_dir, faults):
+    scenario = load_scenario(
+        scenario_dir / "paper-static-cvt.toml",
+        ["robots.count=2", f"faults={faults}"],
+        duration=0.6,
+    )
+    states = []
+    result = Simulation(scenario).run(observers=[states.append])
+    assert result.status == "complete" and len(result.times) == 31
+    idle = [s for s in states if 0.1 < s.time < 0.3 or ("joins" in faults and s.time < 0.3)]
+    assert idle
+    for state in idle:
+        # nobody works: no workload, every target the robot itself, H1 still measured
+        assert np.all(state.partition.masses == 0.0) and np.isfinite(state.h1) and state.h1 > 0
+        np.testing.assert_array_equal(state.partition.centroids, state.positions)
+        assert state.h2 == 0.0
+    if "joins" in faults:  # once they join, they work again
+        assert np.all(states[-1].partition.masses > 0)

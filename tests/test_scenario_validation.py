@@ -420,3 +420,24 @@ def test_arena_checks_follow_the_arena_size():
         (0.02, 0.02),
         (1.5, 1.5),
     )
+
+
+def test_toml_nested_hundreds_deep_is_one_line(tmp_path):
+    from masnet_mj.exceptions import ScenarioError
+    from masnet_mj.scenario import load_scenario
+
+    deep = "[" * 600 + "]" * 600
+    path = tmp_path / "deep.toml"
+    path.write_text(f"x = {deep}\n")
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(path)
+    assert str(caught.value) == f"{path}: malformed TOML: nested too deeply"
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(_plain(tmp_path), [f"sources.positions={deep}"])
+    assert str(caught.value) == "--set: sources.positions: nested too deeply"
+
+
+def _plain(tmp_path):
+    path = tmp_path / "plain.toml"
+    path.write_text('name = "plain"\n')
+    return path

@@ -10,6 +10,7 @@ the file path or ``--set``, in place of the class name.
 
 from __future__ import annotations
 
+import os
 import tomllib
 import typing
 from pathlib import Path
@@ -44,12 +45,17 @@ def load_scenario(
     Raises:
         ScenarioError: One line naming the file or ``--set``, the key and the reason.
     """
+    if not isinstance(path, str | os.PathLike):
+        # An int would be taken by open() as a file descriptor: 0 reads stdin, 1 closes stdout.
+        raise TypeError(f"load_scenario: path must be a str or a path, got {type(path).__name__}")
     source = str(path)
     text = read_scenario_text(path)
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(source, "", f"malformed TOML: {exc}") from None
+    except RecursionError:  # arrays or tables nested hundreds deep
+        raise ScenarioError(source, "", "malformed TOML: nested too deeply") from None
     overridden: set[str] = set()
     for item in overrides:
         key, value = parse_override(item)
@@ -98,6 +104,8 @@ def parse_override(item: str) -> tuple[str, Any]:
     text = text.strip()
     try:
         value = tomllib.loads(f"v = {text}")["v"]
+    except RecursionError:
+        raise ScenarioError("--set", key, "nested too deeply") from None
     except tomllib.TOMLDecodeError:
         value = text
     return key, value
