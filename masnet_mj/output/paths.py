@@ -169,10 +169,8 @@ def check_distinct(
     read += [(what, path) for what, path in inputs]
     sources = [(what, shown, _resolve(shown, what)) for what, shown in read]
     folder = _resolve(out_dir, "--out") if out_dir is not None else None
-    if folder is not None:
-        for what, shown, source in sources:
-            if folder == source or source in folder.parents:
-                raise OutputError(f"--out {out_dir}: is {what} {shown}")
+    if folder is not None and out_dir is not None:
+        _check_folder(folder, out_dir, sources)
     files = [(flag, p, _resolve(p, flag)) for flag, p in (("--rrd", rrd), (video_flag, video)) if p]
     for i, (flag, shown, target) in enumerate(files):
         for what, given, source in sources:
@@ -180,9 +178,29 @@ def check_distinct(
                 raise OutputError(f"{flag} {shown}: is {what} {given}")
         if folder is not None and out_dir is not None:
             _check_file_against_folder(f"{flag} {shown}", target, folder, out_dir)
+        _check_file_name(f"{flag} {shown}", target)
         for other_flag, other, resolved in files[:i]:
             if target == resolved:
                 raise OutputError(f"{flag} {shown}: is also {other_flag} {other}")
+
+
+def _check_folder(folder: Path, out_dir: Path, sources: list[tuple[str, Path, Path]]) -> None:
+    if folder.name in RUN_FILES:
+        # A folder named summary.json (or the staging folder) inside another folder would
+        # make that one look like a run.
+        raise OutputError(f"--out {out_dir}: is named like one of a run's own files")
+    if STAGING in folder.parts:  # the next writer of the folder above would remove it
+        raise OutputError(f"--out {out_dir}: is inside another run's staging folder")
+    for what, shown, source in sources:
+        if folder == source or source in folder.parents:
+            raise OutputError(f"--out {out_dir}: is {what} {shown}")
+
+
+def _check_file_name(shown: str, target: Path) -> None:
+    if target.name in RUN_FILES:  # in any folder: it would pass for (part of) a run
+        raise OutputError(f"{shown}: is named like one of a run's own files")
+    if STAGING in target.parts:  # a run's staging: removed by its next writer
+        raise OutputError(f"{shown}: is inside a run's staging folder")
 
 
 def _check_file_against_folder(shown: str, target: Path, folder: Path, out_dir: Path) -> None:
