@@ -113,3 +113,21 @@ def test_a_dead_runs_staging_is_cleaned_by_the_next_run(previous, capsys):
     (previous / STAGING / "metrics.partial.csv").write_text("t,h1\n0.0,1.0\n")
     assert _run(["run", SCENARIO, "--out", previous, "--duration", "0.1"], capsys)[0] == 0
     assert sorted(_files(previous)) == sorted(RESULT_FILES)
+
+
+def test_run_says_what_it_wrote_and_what_it_replaced(previous, capsys):
+    code, stdout, _ = _run(["run", SCENARIO, "--out", previous, "--duration", "0.1"], capsys)
+    assert code == 0
+    lines = stdout.splitlines()
+    assert (
+        f"  wrote {previous}/: summary.json, metrics.csv, scenario.toml, trajectories.npz" in lines
+    )
+    assert f"  replaced the earlier run in {previous}, of the same scenario" in lines
+    code, stdout, _ = _run(["run", SCENARIO, "--out", previous, "--duration", "0.2"], capsys)
+    assert f"  replaced the earlier run in {previous}, of another scenario" in stdout.splitlines()
+    code, stdout, _ = _run(["run", previous / "scenario.toml", "--out", previous], capsys)
+    assert code == 0
+    assert (
+        f"  wrote {previous}/: summary.json, metrics.csv, trajectories.npz (kept its scenario.toml)"
+        in stdout.splitlines()
+    )

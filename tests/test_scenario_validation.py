@@ -441,3 +441,23 @@ def _plain(tmp_path):
     path = tmp_path / "plain.toml"
     path.write_text('name = "plain"\n')
     return path
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"duration": -1.0}, "--duration: must be positive, got -1.0"),
+        ({"seed": -1}, "--seed: must be non-negative, got -1"),
+    ],
+)
+def test_the_seed_and_duration_options_are_named_as_typed(options, message):
+    from masnet_mj.exceptions import ScenarioError
+    from masnet_mj.scenario import load_scenario, resolve_scenario
+
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(resolve_scenario("paper-static-cvt"), **options)
+    assert str(caught.value) == message
+    key = next(iter(options))
+    with pytest.raises(ScenarioError) as caught:  # the same value as a --set item
+        load_scenario(resolve_scenario("paper-static-cvt"), [f"{key}={options[key]}"])
+    assert str(caught.value).startswith(f"--set: {key}: ")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -113,7 +114,11 @@ def _finish(
     held: list[int],
 ) -> int:
     """Print the run's summary and what went wrong; choose the exit status."""
-    _print_summary(summary, folder.path, written=folder.failure is None)
+    _print_summary(summary, folder.path, folder.failure is None, folder.written, folder.kept)
+    if folder.replaced == "another scenario":
+        print(f"  replaced the earlier run in {folder.path}, of another scenario")
+    elif folder.replaced is not None:
+        print(f"  replaced the earlier run in {folder.path}, of the same scenario")
     if not failures and args.rrd is not None:
         print(f"  wrote {args.rrd} (open it with: masnet-mj view {args.rrd})")
     if not failures and args.video is not None:
@@ -218,7 +223,13 @@ def _close_recording(recorder: Any, partial: Path | None, rrd: Path | None) -> s
     return failure
 
 
-def _print_summary(summary: dict[str, Any], out_dir: Path, written: bool = True) -> None:
+def _print_summary(
+    summary: dict[str, Any],
+    out_dir: Path,
+    written: bool = True,
+    files: Sequence[str] = (),
+    kept_files: Sequence[str] = (),
+) -> None:
     state = {"complete": "ran", "interrupted": "INTERRUPTED at", "diverged": "DIVERGED at"}[
         summary["status"]
     ]
@@ -247,4 +258,5 @@ def _print_summary(summary: dict[str, Any], out_dir: Path, written: bool = True)
     for warning in summary["mujoco_warnings"]:
         print(f"  MuJoCo warning: {warning}")
     if written:
-        print(f"  wrote {out_dir / 'summary.json'} and {out_dir / 'metrics.csv'}")
+        kept = "".join(f" (kept its {name})" for name in kept_files)
+        print(f"  wrote {out_dir}/: {', '.join(files)}{kept}")

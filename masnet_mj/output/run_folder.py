@@ -106,6 +106,11 @@ class RunFolder:
         self.transaction = Transaction(path, flag, RESULT_FILES)
         #: Why writing stopped (one line), or None.
         self.failure: str | None = None
+        #: The files the commit put into the folder, and those it kept (a rerun's scenario).
+        self.written: list[str] = []
+        self.kept: list[str] = []
+        #: What the commit replaced: None, "same scenario" or "another scenario".
+        self.replaced: str | None = None
         self._trajectories: TrajectoryWriter | None = None
         self._partial: IO[str] | None = None
         self._pending: list[str] = []
@@ -243,7 +248,10 @@ class RunFolder:
         self.transaction.results = tuple(
             name for name in RESULT_FILES if not (kept and name == "scenario.toml")
         )
+        self.replaced = _earlier_run(self.path, result)
         self.transaction.commit(names)
+        self.written = sorted(names, key=RESULT_FILES.index)
+        self.kept = ["scenario.toml"] if kept else []
         return summary
 
     def release(self) -> None:
@@ -257,6 +265,18 @@ class RunFolder:
                 self._trajectories.discard()
             self._trajectories = None
         self.transaction.release()
+
+
+def _earlier_run(folder: Path, result: RunResult) -> str | None:
+    """Whether ``folder`` holds an earlier run, of the same resolved scenario or another."""
+    if not (folder / "summary.json").is_file():
+        return None
+    try:
+        stored = tomllib.loads((folder / "scenario.toml").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return "another scenario"
+    same = stored == tomllib.loads(scenario_toml(result.scenario))
+    return "same scenario" if same else "another scenario"
 
 
 def ran(result: RunResult) -> bool:

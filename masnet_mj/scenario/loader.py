@@ -63,13 +63,19 @@ def load_scenario(
         overridden.add(key)
         if key in SECTIONS and isinstance(value, dict):
             overridden.update(f"{key}.{name}" for name in value)
-    if seed is not None:
-        raw["seed"] = seed
-        overridden.add("seed")
-    if duration is not None:
-        raw["duration"] = duration
-        overridden.add("duration")
-    return scenario_from_dict(raw, source=source, overridden=overridden)
+    flags = {}  # the keys the --seed and --duration options set, by option
+    for key, value in (("seed", seed), ("duration", duration)):
+        if value is not None:
+            raw[key] = value
+            overridden.add(key)
+            flags[key] = f"--{key}"
+    try:
+        return scenario_from_dict(raw, source=source, overridden=overridden)
+    except ScenarioError as exc:
+        if exc.source == "--set" and exc.key in flags and not exc.related:
+            # The option's own value: named as the user typed it, not as a --set item.
+            raise ScenarioError(flags[exc.key], "", exc.reason) from None
+        raise
 
 
 def read_scenario_text(path: str | Path) -> str:
