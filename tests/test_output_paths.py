@@ -131,3 +131,12 @@ def test_a_full_disk_at_the_end_is_one_line_and_the_previous_run_stays(
     assert err == f"masnet-mj: --out {out}: cannot be written (No space left on device)\n"
     # the previous run's files, untouched; nothing of the failed run (no staging folder)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_a_recording_in_a_folder_yet_to_be_made_is_written(tmp_path, capsys):
+    rrd = tmp_path / "a" / "b" / "run.rrd"
+    code, _, err = _run(
+        ["run", SCENARIO, "--out", tmp_path / "out", "--duration", "0.1", "--rrd", rrd], capsys
+    )
+    assert code == 0, err
+    assert sorted(p.name for p in rrd.parent.iterdir()) == ["run.rrd"]

@@ -126,9 +126,11 @@ def probe_file(path: Path, flag: str) -> None:
                 raise OutputError(f"{flag} {path}: cannot be written (permission denied)")
     except (OSError, ValueError) as exc:
         raise OutputError(f"{flag} {path}: cannot be written ({_reason(exc)})") from None
-    # Creating the folders and a file in them, with room to spare, is the folder's probe.
+    # Creating the folders and a file in them, with room to spare, is the folder's probe
+    # (which removes the folders it created again).
+    folder_existed = resolved.parent.is_dir()
     probe_folder(resolved.parent, flag, shown=path)
-    if resolved.exists():
+    if resolved.exists() or not folder_existed:
         return
     try:
         with open(resolved, "xb"):
