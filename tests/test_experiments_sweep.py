@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import os
 import signal
 import subprocess
@@ -218,5 +219,5 @@ def test_sighup_to_the_sweeps_process_group_is_a_stop(tmp_path: Path):
     }
     # a task that would only start after the stop is not run: no folder of tick 0 alone
     for row in started:
-        summary = (tmp_path / row["folder"] / "summary.json").read_text()
-        assert '"sim_time_s": 0.0' not in summary
+        summary = json.loads((tmp_path / row["folder"] / "summary.json").read_text())
+        assert summary["sim_time_s"] > 0

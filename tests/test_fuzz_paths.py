@@ -139,8 +139,9 @@ def test_signals_at_random_moments(tmp_path, delay, signums, recorded):
             os.kill(process.pid, signum)
         time.sleep(0.01)
     _, err = process.communicate(timeout=120)
-    # done, or stopped (128 + the first signal)
-    allowed = {0, 128 + signums[0]}
+    # done, or stopped: 128 + the signal (the second, if it came while the first was being
+    # handled outside the run: loading, building)
+    allowed = {0} | {128 + signum for signum in signums}
     assert process.returncode in allowed, (process.returncode, err)
     assert "Traceback" not in err
     assert scenario.read_bytes() == before

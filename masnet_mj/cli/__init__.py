@@ -97,15 +97,22 @@ def console_main() -> None:
     A stop signal that arrives once the command is done (a second Ctrl-C after the files are
     written) would otherwise kill the interpreter while it shuts down, and replace the status.
     """
+    status = 0
     try:
-        status = main()
+        try:
+            status = main()
+        finally:
+            for signum in stopping.STOP_SIGNALS:
+                signal.signal(signum, signal.SIG_IGN)
     except BrokenPipeError:
         # stdout closed by a reader that stopped early (masnet-mj run ... | head): what the
         # command writes to files is written; what it prints has nowhere to go.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        status = 0
-    for signum in stopping.STOP_SIGNALS:
-        signal.signal(signum, signal.SIG_IGN)
+    except KeyboardInterrupt as exc:
+        # A signal after the command's own handlers were gone and before these were ignored:
+        # what the command wrote is written; only the status says it was stopped.
+        signum = exc.signum if isinstance(exc, stopping.Interrupted) else signal.SIGINT
+        status = stopping.exit_status(signum)
     sys.exit(status)
 
 
