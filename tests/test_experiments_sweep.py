@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import os
 import signal
 import subprocess
@@ -143,7 +144,7 @@ def test_sigterm_stops_the_sweep_and_records_every_run(tmp_path: Path):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     process = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
-    while not list((tmp_path / "runs").glob("*/metrics.partial.csv")):
+    while not list((tmp_path / "runs").glob("*/.masnet-staging/metrics.partial.csv")):
         assert time.monotonic() < deadline and process.poll() is None
         time.sleep(0.1)
     process.send_signal(signal.SIGTERM)
@@ -179,3 +180,44 @@ def test_bad_sweep_options_are_one_line_exit_2(tmp_path: Path, capsys, extra, me
     argv = ["sweep", "paper-static-cvt", "--seeds", "0", "--out", str(tmp_path), *extra]
     assert main(argv) == 2
     assert capsys.readouterr().err == message
+
+
+def test_a_stopped_sweep_counts_only_runs_of_its_own_scenario(tmp_path: Path):
+    from masnet_mj.experiments.sweep import _not_recorded
+
+    assert _sweep(tmp_path, seeds="0-1") == 0  # --duration 0.2
+    for duration, status in ((0.2, "complete"), (0.4, "interrupted")):
+        spec = build_spec(["paper-static-cvt"], "0-1", duration=duration)
+        records = [_not_recorded(task, tmp_path / "runs") for task in spec.tasks()]
+        assert [r["status"] for r in records] == [status, status]
+        if status == "interrupted":  # another sweep's runs, not this one's
+            assert {r["reason"] for r in records} == {"not run: the sweep was stopped"}
+
+
+def test_sighup_to_the_sweeps_process_group_is_a_stop(tmp_path: Path):
+    """A closed terminal: every process of the group gets SIGHUP, the helpers too."""
+    command = [sys.executable, "-m", "masnet_mj", "sweep", "paper-static-cvt", "--seeds", "0-5"]
+    command += ["--duration", "60", "--out", str(tmp_path), "--jobs", "2"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    process = subprocess.Popen(
+        command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+    )
+    deadline = time.monotonic() + 60
+    while not list((tmp_path / "runs").glob("*/.masnet-staging/metrics.partial.csv")):
+        assert time.monotonic() < deadline and process.poll() is None
+        time.sleep(0.1)
+    os.killpg(process.pid, signal.SIGHUP)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 128 + signal.SIGHUP
+    assert b"Traceback" not in err and b"BrokenProcessPool" not in err
+    rows = _table(tmp_path / "runs.csv")
+    assert {r["status"] for r in rows} <= {"complete", "interrupted"}
+    started = [r for r in rows if r["folder"]]
+    assert started and {r["reason"] for r in started if r["status"] != "complete"} <= {
+        "stopped by SIGHUP",
+        "stopped by SIGTERM",  # the sweep forwards SIGTERM to the workers it stops
+    }
+    # a task that would only start after the stop is not run: no folder of tick 0 alone
+    for row in started:
+        summary = json.loads((tmp_path / row["folder"] / "summary.json").read_text())
+        assert summary["sim_time_s"] > 0

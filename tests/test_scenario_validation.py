@@ -420,3 +420,44 @@ def test_arena_checks_follow_the_arena_size():
         (0.02, 0.02),
         (1.5, 1.5),
     )
+
+
+def test_toml_nested_hundreds_deep_is_one_line(tmp_path):
+    from masnet_mj.exceptions import ScenarioError
+    from masnet_mj.scenario import load_scenario
+
+    deep = "[" * 600 + "]" * 600
+    path = tmp_path / "deep.toml"
+    path.write_text(f"x = {deep}\n")
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(path)
+    assert str(caught.value) == f"{path}: malformed TOML: nested too deeply"
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(_plain(tmp_path), [f"sources.positions={deep}"])
+    assert str(caught.value) == "--set: sources.positions: nested too deeply"
+
+
+def _plain(tmp_path):
+    path = tmp_path / "plain.toml"
+    path.write_text('name = "plain"\n')
+    return path
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"duration": -1.0}, "--duration: must be positive, got -1.0"),
+        ({"seed": -1}, "--seed: must be non-negative, got -1"),
+    ],
+)
+def test_the_seed_and_duration_options_are_named_as_typed(options, message):
+    from masnet_mj.exceptions import ScenarioError
+    from masnet_mj.scenario import load_scenario, resolve_scenario
+
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(resolve_scenario("paper-static-cvt"), **options)
+    assert str(caught.value) == message
+    key = next(iter(options))
+    with pytest.raises(ScenarioError) as caught:  # the same value as a --set item
+        load_scenario(resolve_scenario("paper-static-cvt"), [f"{key}={options[key]}"])
+    assert str(caught.value).startswith(f"--set: {key}: ")

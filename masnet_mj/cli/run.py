@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,7 @@ from masnet_mj.cli.common import (
     given_overrides,
     load,
 )
+from masnet_mj.exceptions import MasnetError
 from masnet_mj.scenario import resolve_scenario
 
 
@@ -53,49 +55,77 @@ def main(args: argparse.Namespace) -> int:
     video_cli.check_video_options(args)
     # Imported after the recording and video options: --render and --video must choose
     # MuJoCo's GL backend before MuJoCo is first imported (by the simulation).
-    from masnet_mj.output import RunFolder, check_distinct, probe_folder, provenance
+    from masnet_mj.output import RunFolder, check_distinct, check_rerun, probe_folder, provenance
     from masnet_mj.simulation import Simulation
 
-    check_distinct(Path(scenario.path), out_dir, args.rrd)
+    check_distinct(Path(scenario.path), out_dir, args.rrd, args.video)
+    check_rerun(scenario, out_dir)
     probe_folder(out_dir, "--out")
-    sim = Simulation(scenario)
-    video = video_cli.make_video_writer(args, sim)
     folder = RunFolder(out_dir, provenance(given_overrides(args)))
-    folder.begin(sim.info)
+    folder.open()  # the lock: a second writer is refused before any run time is spent
+    try:
+        sim = Simulation(scenario)
+        video = video_cli.make_video_writer(args, sim)
+        folder.begin(sim.info)
+        return _run(sim, folder, video, args, recording)
+    finally:
+        folder.release()  # after a failure or a stop before the run: the old files stay
+
+
+def _run(sim: Any, folder: Any, video: Any, args: argparse.Namespace, recording: bool) -> int:
+    """Run, then close the recorder and the video and write the folder, signals held."""
+    from masnet_mj import stopping
+    from masnet_mj.output import ran
+
     observers: list[Any] = [folder] if video is None else [folder, video]
-    failures: list[str | None] = []
+    closers: list[Any] = [] if video is None else [video.close]
+    result = None
+    summary: dict[str, Any] = {}
+    failures: list[str] = []
     try:
         if not recording:
             # Recording off: the rerun module is never imported and no recorder runs.
             result = sim.run(observers=observers, progress=True, spill=folder.spill)
         else:
-            result, recording_failure = _run_recorded(sim, args, observers)
-            failures.append(recording_failure)
+            result = _run_recorded(sim, args, observers, closers)
     finally:
-        if video is not None:
-            failures.append(video.close())
-    return _finish(result, folder, args, [f for f in failures if f is not None])
+        # Also after Ctrl-C (run() returns normally, marked interrupted) or an error: the
+        # recording gets its footer, the video its trailer, and a second signal waits.
+        with stopping.deferred() as held:
+            failures = [failure for close in closers if (failure := close()) is not None]
+            if result is not None and ran(result):
+                try:
+                    summary = folder.finish(result)
+                except MasnetError as exc:  # a full disk, a folder removed under us
+                    summary, failures = result.summary(), [str(exc), *failures]
+    if not ran(result):
+        # Stopped as it started: the folder keeps its previous run.
+        print(f"masnet-mj: interrupted before the first tick; {folder.path} kept", file=sys.stderr)
+        return exit_status(result, held)
+    return _finish(result, summary, folder, args, failures, held)
 
 
-def _finish(result: Any, folder: Any, args: argparse.Namespace, failures: list[str]) -> int:
-    """Write the run's files (holding signals meanwhile), print its summary, choose the status."""
-    from masnet_mj import stopping
-
-    write_failure = None
-    with stopping.deferred() as held:
-        try:
-            summary = folder.finish(result)
-        except OSError as exc:  # a full disk, a folder removed under us
-            summary = result.summary()
-            write_failure = f"--out {folder.path}: cannot be written ({exc.strerror or exc})"
-    _print_summary(summary, folder.path, written=write_failure is None)
+def _finish(
+    result: Any,
+    summary: dict[str, Any],
+    folder: Any,
+    args: argparse.Namespace,
+    failures: list[str],
+    held: list[int],
+) -> int:
+    """Print the run's summary and what went wrong; choose the exit status."""
+    _print_summary(summary, folder.path, folder.failure is None, folder.written, folder.kept)
+    if folder.replaced == "another scenario":
+        print(f"  replaced the earlier run in {folder.path}, of another scenario")
+    elif folder.replaced is not None:
+        print(f"  replaced the earlier run in {folder.path}, of the same scenario")
     if not failures and args.rrd is not None:
         print(f"  wrote {args.rrd} (open it with: masnet-mj view {args.rrd})")
     if not failures and args.video is not None:
         print(f"  wrote {args.video}")
     if result.status == "diverged":
         print(f"masnet-mj: diverged: {result.stop_reason}", file=sys.stderr)
-    for failure in ([write_failure] if write_failure else []) + failures:
+    for failure in failures:
         print(f"masnet-mj: {failure}", file=sys.stderr)
         return EXIT_BAD_INPUT
     return exit_status(result, held)
@@ -118,6 +148,9 @@ def _check_recording_options(args: argparse.Namespace) -> bool:
         return False
     if args.rrd_hz is not None and not (args.rrd_hz > 0 and args.rrd_hz < float("inf")):
         raise OutputError(f"--rrd-hz: must be a positive number of Hz, got {args.rrd_hz}")
+    # Rerun's own log lines (its file writer's errors) would reach the terminal raw: the run
+    # reports a failed recording in one line of its own. RUST_LOG=warn shows them again.
+    os.environ.setdefault("RUST_LOG", "off")
     # Before anything is written, and before the rerun module is imported: a release outside
     # the tested range may not even import.
     versions.check_supported("rerun-sdk", "--rrd" if args.rrd is not None else "--spawn")
@@ -133,9 +166,9 @@ def _check_recording_options(args: argparse.Namespace) -> bool:
 
 
 def _run_recorded(
-    sim: Any, args: argparse.Namespace, observers: list[Any]
-) -> tuple[Any, str | None]:
-    """Run with a recorder; returns the result and why the recording failed (or None)."""
+    sim: Any, args: argparse.Namespace, observers: list[Any], closers: list[Any]
+) -> Any:
+    """Run with a recorder, whose close (and the camera's) join ``closers``; the result."""
     from masnet_mj import recording
 
     camera = None
@@ -146,8 +179,13 @@ def _run_recorded(
             camera = TopDownCamera(sim.world)
         except RenderUnavailable as exc:
             print(f"masnet-mj: --render: {exc}; recording without frames", file=sys.stderr)
+    if camera is not None:
+        closers.append(lambda: camera.close())
+    # Recorded beside its name and renamed into place once complete: a failed or killed
+    # recording never stands in for a previous one at the name given.
+    partial = None if args.rrd is None else args.rrd.with_name(f".{args.rrd.name}.partial")
     stream = recording.open_stream(
-        rrd=args.rrd,
+        rrd=partial,
         spawn=args.spawn,
         name=sim.scenario.name,
         layout=recording.blueprint(camera=camera is not None, arena_size=sim.info.arena_size),
@@ -159,18 +197,39 @@ def _run_recorded(
         scenario_text=recording.scenario_document(sim.scenario.path, given_overrides(args)),
         frames=camera.render if camera is not None else None,
     )
-    try:
-        result = sim.run(observers=[*observers, recorder], progress=True, spill=observers[0].spill)
-    finally:
-        # Also after Ctrl-C (run() returns normally, marked interrupted) or an error: the
-        # buffered series are sent and the file gets its footer, so it loads.
-        failure = recorder.close()
-        if camera is not None:
-            camera.close()
-    return result, failure
+    # First: the recording is finished before the camera it reads goes.
+    closers.insert(0, lambda: _close_recording(recorder, partial, args.rrd))
+    return sim.run(observers=[*observers, recorder], progress=True, spill=observers[0].spill)
 
 
-def _print_summary(summary: dict[str, Any], out_dir: Path, written: bool = True) -> None:
+def _close_recording(recorder: Any, partial: Path | None, rrd: Path | None) -> str | None:
+    """Close the recorder, move the recording into place; None, or why it failed (one line)."""
+    from masnet_mj.output import disk_full, write_error
+
+    failure = recorder.close()
+    if partial is None or rrd is None:
+        return failure
+    if failure is None:
+        try:
+            os.replace(partial, rrd)
+        except OSError as exc:
+            failure = write_error(exc, f"--rrd {rrd}")
+    if failure is not None:
+        if disk_full(rrd.parent):  # Rerun's writer thread only says that it stopped
+            failure = f"--rrd {rrd}: cannot be written (No space left on device)"
+        else:
+            failure = f"--rrd {rrd}: {failure}"
+        partial.unlink(missing_ok=True)
+    return failure
+
+
+def _print_summary(
+    summary: dict[str, Any],
+    out_dir: Path,
+    written: bool = True,
+    files: Sequence[str] = (),
+    kept_files: Sequence[str] = (),
+) -> None:
     state = {"complete": "ran", "interrupted": "INTERRUPTED at", "diverged": "DIVERGED at"}[
         summary["status"]
     ]
@@ -199,4 +258,5 @@ def _print_summary(summary: dict[str, Any], out_dir: Path, written: bool = True)
     for warning in summary["mujoco_warnings"]:
         print(f"  MuJoCo warning: {warning}")
     if written:
-        print(f"  wrote {out_dir / 'summary.json'} and {out_dir / 'metrics.csv'}")
+        kept = "".join(f" (kept its {name})" for name in kept_files)
+        print(f"  wrote {out_dir}/: {', '.join(files)}{kept}")

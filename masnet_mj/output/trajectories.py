@@ -31,6 +31,7 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
+from masnet_mj.output.files import ordinary_mode
 from masnet_mj.tick import DensitySample, RunInfo, TickState
 
 #: Side of the field images' lattice [points]: 100 x 100 float32 is 40 kB per image, and on
@@ -114,6 +115,7 @@ class TrajectoryWriter:
         try:
             with os.fdopen(fd, "wb") as handle:
                 np.savez(handle, allow_pickle=False, **arrays)
+            os.chmod(tmp, ordinary_mode())
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)

@@ -10,6 +10,7 @@ the file path or ``--set``, in place of the class name.
 
 from __future__ import annotations
 
+import os
 import tomllib
 import typing
 from pathlib import Path
@@ -44,12 +45,17 @@ def load_scenario(
     Raises:
         ScenarioError: One line naming the file or ``--set``, the key and the reason.
     """
+    if not isinstance(path, str | os.PathLike):
+        # An int would be taken by open() as a file descriptor: 0 reads stdin, 1 closes stdout.
+        raise TypeError(f"load_scenario: path must be a str or a path, got {type(path).__name__}")
     source = str(path)
     text = read_scenario_text(path)
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(source, "", f"malformed TOML: {exc}") from None
+    except RecursionError:  # arrays or tables nested hundreds deep
+        raise ScenarioError(source, "", "malformed TOML: nested too deeply") from None
     overridden: set[str] = set()
     for item in overrides:
         key, value = parse_override(item)
@@ -57,13 +63,19 @@ def load_scenario(
         overridden.add(key)
         if key in SECTIONS and isinstance(value, dict):
             overridden.update(f"{key}.{name}" for name in value)
-    if seed is not None:
-        raw["seed"] = seed
-        overridden.add("seed")
-    if duration is not None:
-        raw["duration"] = duration
-        overridden.add("duration")
-    return scenario_from_dict(raw, source=source, overridden=overridden)
+    flags = {}  # the keys the --seed and --duration options set, by option
+    for key, value in (("seed", seed), ("duration", duration)):
+        if value is not None:
+            raw[key] = value
+            overridden.add(key)
+            flags[key] = f"--{key}"
+    try:
+        return scenario_from_dict(raw, source=source, overridden=overridden)
+    except ScenarioError as exc:
+        if exc.source == "--set" and exc.key in flags and not exc.related:
+            # The option's own value: named as the user typed it, not as a --set item.
+            raise ScenarioError(flags[exc.key], "", exc.reason) from None
+        raise
 
 
 def read_scenario_text(path: str | Path) -> str:
@@ -98,6 +110,8 @@ def parse_override(item: str) -> tuple[str, Any]:
     text = text.strip()
     try:
         value = tomllib.loads(f"v = {text}")["v"]
+    except RecursionError:
+        raise ScenarioError("--set", key, "nested too deeply") from None
     except tomllib.TOMLDecodeError:
         value = text
     return key, value
