@@ -18,6 +18,7 @@ import numpy as np
 
 from masnet_mj import streams
 from masnet_mj.partition import Partition
+from masnet_mj.schedule import tick_of
 
 if TYPE_CHECKING:
     from masnet_mj.partition import PartitionTracker
@@ -35,6 +36,8 @@ class FaultSchedule:
         n_robots: Robots.
         n_sensors: Sensors.
         rng: The faults' own random stream (:data:`masnet_mj.streams.FAULTS`).
+        rate: Control rate [Hz]: an event at ``time`` is due at tick
+            :func:`~masnet_mj.schedule.tick_of` (time, rate), computed here once.
     """
 
     def __init__(
@@ -43,8 +46,11 @@ class FaultSchedule:
         n_robots: int,
         n_sensors: int,
         rng: np.random.Generator,
+        *,
+        rate: float,
     ) -> None:
-        self.pending = sorted(faults, key=lambda f: f.time)
+        # (tick, event), in the order they happen; events of one tick in the order given.
+        self.pending = sorted(((tick_of(f.time, rate), f) for f in faults), key=lambda e: e[0])
         self.working = np.ones(n_robots, dtype=bool)
         # A robot that joins later waits, motors off, until it does.
         for fault in faults:
@@ -62,13 +68,14 @@ class FaultSchedule:
         s = scenario
         if not s.faults:
             return None
-        return cls(s.faults, s.robots.count, n_sensors, streams.stream(s.seed, streams.FAULTS))
+        rng = streams.stream(s.seed, streams.FAULTS)
+        return cls(s.faults, s.robots.count, n_sensors, rng, rate=s.control.rate)
 
-    def apply(self, time: float) -> list[FaultConfig]:
-        """Apply the events due by ``time`` [s]; return them (empty when none was due)."""
+    def apply(self, tick: int) -> list[FaultConfig]:
+        """Apply the events due by control tick ``tick``; return them (empty when none was)."""
         due = []
-        while self.pending and self.pending[0].time <= time + 1e-9:
-            fault = self.pending.pop(0)
+        while self.pending and self.pending[0][0] <= tick:
+            _, fault = self.pending.pop(0)
             self._apply(fault)
             due.append(fault)
         self.applied.extend(due)

@@ -425,7 +425,7 @@ class Simulation:
             h1 = tracker.information_uncertainty(positions)
             return readings, part, h1, metrics.workload_imbalance(part.masses)
         readings = self.field_model.read(sources, episode.noise_rng)
-        if faults.apply(tick / self.scenario.control.rate):
+        if faults.apply(tick):
             for robot in faults.removed:
                 remove_from_collisions(self.world, robot)
                 self.safety.remove(robot)  # and no reference keeps clear of it

@@ -42,9 +42,9 @@ def test_a_failed_robots_sensors_all_go_to_working_robots():
 
 def test_sensor_dropout_drops_the_fraction_from_its_own_stream():
     fault = FaultConfig(kind="sensors_drop", time=1.0, fraction=0.3)
-    schedule = FaultSchedule((fault,), 4, 1000, np.random.default_rng(1))
-    assert schedule.apply(0.5) == []
-    assert schedule.apply(1.0) == [fault]
+    schedule = FaultSchedule((fault,), 4, 1000, np.random.default_rng(1), rate=50.0)
+    assert schedule.apply(49) == []
+    assert schedule.apply(50) == [fault]
     assert int(schedule.reporting.sum()) == 700
 
 
@@ -134,3 +134,12 @@ def test_failed_links_carry_no_workload(probability):
         assert failing == 0  # no neighbour to encroach on: every robot runs CVT
     else:
         assert 0.5 * intact < failing < 0.9 * intact
+
+
+def test_a_fault_happens_at_the_tick_of_its_time_by_the_rounding_rule():
+    # 0.07 s at 50 Hz is tick 3.5000000000000004 -> 4; 0.05 s is 2.5 -> 3 (halves go later);
+    # 0.029 s (1.45) -> 1: the tick nearest the time, never a summed clock's.
+    faults = [FaultConfig(kind="sensors_drop", time=t, fraction=0.1) for t in (0.07, 0.05, 0.029)]
+    schedule = FaultSchedule(tuple(faults), 4, 1000, np.random.default_rng(1), rate=50.0)
+    due = {tick: schedule.apply(tick) for tick in range(6)}
+    assert due == {0: [], 1: [faults[2]], 2: [], 3: [faults[1]], 4: [faults[0]], 5: []}

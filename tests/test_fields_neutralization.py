@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from masnet_mj.fields import GasParameters, NeutralizationField
+from masnet_mj.fields import GasParameters, NeutralizationField, gas_grid
 from masnet_mj.scenario import FieldConfig, GasConfig, RobotConfig, Scenario, SourceConfig
 from masnet_mj.simulation import Simulation
 
@@ -33,7 +33,9 @@ def _top_hat(n=100, radius=0.04, level=0.5):
 
 def test_a_single_sprayer_removes_a_puff_at_its_rate():
     initial = _top_hat()
-    field = NeutralizationField((100, 100), 1.0, _params(), 0.1, 0.0, initial, np.ones(0), 1)
+    field = NeutralizationField(
+        (100, 100), 1.0, _params(), 0.1, 0.0, initial, np.ones(0), 1, rate=50.0
+    )
     q = field.total()
     dt, robot, working = 0.02, np.array([[0.5, 0.5]]), np.array([True])
     steps = math.ceil(q / (0.01 * dt))
@@ -49,7 +51,7 @@ def test_a_single_sprayer_removes_a_puff_at_its_rate():
 def test_a_tank_stops_the_spray_when_it_is_empty():
     initial = _top_hat()
     field = NeutralizationField(
-        (100, 100), 1.0, _params(tank=0.001), 0.1, 0.0, initial, np.ones(0), 1
+        (100, 100), 1.0, _params(tank=0.001), 0.1, 0.0, initial, np.ones(0), 1, rate=50.0
     )
     q = field.total()
     for _ in range(100):
@@ -59,7 +61,9 @@ def test_a_tank_stops_the_spray_when_it_is_empty():
 
 
 def test_a_failed_robot_does_not_spray():
-    field = NeutralizationField((100, 100), 1.0, _params(), 0.1, 0.0, _top_hat(), np.ones(0), 1)
+    field = NeutralizationField(
+        (100, 100), 1.0, _params(), 0.1, 0.0, _top_hat(), np.ones(0), 1, rate=50.0
+    )
     q = field.total()
     field.advance(0.02, np.zeros((0, 2)), np.array([[0.5, 0.5]]), np.array([False]))
     assert field.total() == q
@@ -88,3 +92,23 @@ def test_the_simulation_cleans_a_puff_when_the_rates_predict():
     assert summary["time_to_clean"] == pytest.approx(predicted, abs=0.02 + 1e-9)
     # It sprays on below the threshold until nothing is left within reach (6 s > within / R).
     assert summary["neutralizer_used"][0] == pytest.approx(within, rel=1e-9)
+
+
+@pytest.mark.parametrize(("leak_until", "rate", "periods"), [(5.0, 50.0, 250), (0.2, 30.0, 6)])
+def test_the_leak_lasts_the_whole_periods_of_leak_until(leak_until, rate, periods):
+    # No spray, no spreading: each leaking period adds dt L exp(...) exactly, so the gas
+    # counts the periods that leaked. A clock summing dt reads 4.999999999999981 < 5 after 250
+    # periods of 0.02 s (0.19999999999999998 after 6 of 1/30 s) and would leak one more.
+    dt = 1.0 / rate
+    params = _params(leak_rate=0.05, leak_until=leak_until, spray_rate=0.0)
+    source = np.array([[0.5, 0.5]])
+    field = NeutralizationField(
+        (20, 20), 1.0, params, 0.1, 0.0, None, np.array([10.0]), 1, rate=rate
+    )
+    per_period = float(
+        dt * gas_grid.leak_footprint(field.xs, field.ys, source, 0.05, np.array([10.0])).sum()
+    )
+    for _ in range(periods + 20):
+        field.advance(dt, source, np.array([[0.0, 0.0]]), np.array([True]))
+    assert field.gas.sum() == pytest.approx(periods * per_period, rel=1e-12)
+    assert field.leak_periods == periods

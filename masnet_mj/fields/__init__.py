@@ -67,6 +67,7 @@ def make_field_model(scenario: Scenario, sensors: np.ndarray) -> FieldModel:
         initial,
         decays,
         s.robots.count,
+        rate=s.control.rate,
     )
 
 

@@ -21,7 +21,8 @@ class JobMeter:
 
     def __init__(self, n_robots: int, period: float) -> None:
         self.period = period
-        self.idle = np.zeros(n_robots)
+        # Counted in whole ticks and scaled once: a sum of periods drifts (see schedule.py).
+        self.idle_ticks = np.zeros(n_robots, dtype=np.int64)
         #: Time of the first tick of the current clean stretch; None while dirty.
         self.clean_since: float | None = None
 
@@ -35,14 +36,15 @@ class JobMeter:
             idle = state.partition.masses <= 0.0
             if state.working is not None:
                 idle &= state.working  # a failed (or not yet joined) robot is down, not idle
-            self.idle += self.period * idle
+            self.idle_ticks += idle
 
     def summary(self) -> dict[str, Any]:
         """``time_to_clean`` [s]: the first tick from which every sensor stays below the
         threshold to the end (None if the run ends dirty); ``idle_time`` [s] per robot: time
         working with no gas above the threshold in its cell."""
+        idle = self.idle_ticks * self.period
         return {
             "time_to_clean": self.clean_since,
-            "idle_time": self.idle.tolist(),
-            "idle_time_mean": float(self.idle.mean()) if len(self.idle) else 0.0,
+            "idle_time": idle.tolist(),
+            "idle_time_mean": float(idle.mean()) if len(idle) else 0.0,
         }

@@ -4,7 +4,8 @@
 The gas is a density u [density] on the sensor grid (:mod:`~masnet_mj.fields.gas_grid`). Each
 control period dt, in this order:
 
-1. the sources leak: ``u += dt L exp(-k_j |q - mu_j|^2)`` while ``t < gas.leak_until``;
+1. the sources leak: ``u += dt L exp(-k_j |q - mu_j|^2)`` in each of the first
+   k(``gas.leak_until``) periods (:func:`masnet_mj.schedule.tick_of`: 250 for 5 s at 50 Hz);
 2. the gas spreads: diffusion D (explicit five-point step, reflecting walls), then a uniform
    wind w (first-order upwind, closed walls);
 3. it decays: ``u *= exp(-lambda dt)``;
@@ -25,6 +26,7 @@ import numpy as np
 from masnet_mj.field import density, threshold
 from masnet_mj.fields import gas_grid
 from masnet_mj.fields.base import FieldModel
+from masnet_mj.schedule import tick_of
 from masnet_mj.tick import DensitySample
 
 
@@ -77,6 +79,9 @@ class NeutralizationField(FieldModel):
         initial: Density at time 0, in sensor order, or None for no gas. Shape (nx ny,).
         widths: Leak footprint k_j of each source. Shape (s,) [1/m^2].
         n_robots: Robots (each with its own tank and tally).
+        rate: Control rate [Hz]: the leak lasts ``tick_of(leak_until, rate)`` periods, counted
+            as whole periods (a clock summing dt would read 4.999999999999981 after 250
+            periods of 0.02 s and leak a 251st).
     """
 
     evolves = True
@@ -91,6 +96,8 @@ class NeutralizationField(FieldModel):
         initial: np.ndarray | None,
         widths: np.ndarray,
         n_robots: int,
+        *,
+        rate: float,
     ) -> None:
         nx, ny = grid
         self.shape = (ny, nx)
@@ -105,11 +112,13 @@ class NeutralizationField(FieldModel):
         self.initial = np.zeros(self.shape) if initial is None else initial.reshape(self.shape)
         self.widths = widths
         self.n_robots = n_robots
+        #: Control periods that leak; None: every one.
+        self.leak_periods = None if params.leak_until is None else tick_of(params.leak_until, rate)
         self.reset(np.zeros((len(widths), 2)))
 
     def reset(self, sources: np.ndarray) -> None:
         self.gas = self.initial.copy()
-        self.time = 0.0
+        self.periods = 0  # control periods advanced this run
         self.used = np.zeros(self.n_robots)
         self.gas_initial = self.total()
 
@@ -128,7 +137,7 @@ class NeutralizationField(FieldModel):
     ) -> None:
         p = self.params
         u = self.gas
-        if p.leak_rate > 0.0 and (p.leak_until is None or self.time < p.leak_until):
+        if p.leak_rate > 0.0 and (self.leak_periods is None or self.periods < self.leak_periods):
             u = u + dt * gas_grid.leak_footprint(
                 self.xs, self.ys, sources, p.leak_rate, self.widths
             )
@@ -140,7 +149,7 @@ class NeutralizationField(FieldModel):
         self.gas = np.maximum(u, 0.0)
         for i in np.flatnonzero(working):
             self._spray(int(i), robots[i], dt)
-        self.time += dt
+        self.periods += 1
 
     def _spray(self, robot: int, position: np.ndarray, dt: float) -> None:
         """Robot ``robot`` removes up to R dt of gas within its spray radius."""

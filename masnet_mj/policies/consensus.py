@@ -30,6 +30,7 @@ from masnet_mj.policies.base import Decision, Observation, Policy
 from masnet_mj.policies.hold import TargetHold
 from masnet_mj.policies.smoothing import TargetSmoother
 from masnet_mj.policies.targets import MODE_CVT, MODE_ENCROACH, Targets
+from masnet_mj.schedule import tick_of
 from masnet_mj.voronoi import VoronoiDiagram
 
 if TYPE_CHECKING:
@@ -50,7 +51,7 @@ class ConsensusPolicy(Policy):
         self.eternal_links = graph.scenario_links(scenario)
         self.settle_tolerance = p.settle_tolerance
         # Control ticks per decision (the scenario checks the period is a whole number of them).
-        self.ticks_per_decision = max(1, round(p.decision_period * scenario.control.rate))
+        self.ticks_per_decision = max(1, tick_of(p.decision_period, scenario.control.rate))
         self.smoother = TargetSmoother(p.target_smoothing, 1.0 / scenario.control.rate)
         self.rule = p.encroach
         self.hold = TargetHold(p.hold_distance)

@@ -28,6 +28,7 @@ from masnet_mj.scenario.checks import (
 from masnet_mj.scenario.fault_config import FaultConfig, faults_from
 from masnet_mj.scenario.limits import check_limits
 from masnet_mj.scenario.values import check_fields, meta
+from masnet_mj.schedule import tick_of
 
 SensorLayout = Literal["grid", "random"]
 SourceMotion = Literal["static", "drift", "evasive"]
@@ -290,8 +291,9 @@ class Scenario:
 
     @property
     def n_ticks(self) -> int:
-        """Control ticks in the run."""
-        return max(1, round(self.duration * self.control.rate))
+        """Control ticks in the run: the duration's tick (:func:`masnet_mj.schedule.tick_of`),
+        at least one."""
+        return max(1, tick_of(self.duration, self.control.rate))
 
     def source_amplitudes(self) -> tuple[float, ...]:
         """Each source's amplitude A_j: ``sources.amplitudes``, else ``field.amplitude``."""
