@@ -5,14 +5,13 @@ work and which sensors report. The loop asks it once per tick, before sensing, t
 events that are due (:meth:`FaultSchedule.apply`); the partition is then built on the working
 robots only (:func:`partition_working`), so a failed robot's sensors report to the nearest
 working robot, a failed robot has zero workload and H2 is taken over the working robots.
-:class:`RecoveryMeter` measures H1/H2 right after each event and the time until H2 is back
-within ``recovery_factor`` of its level before it. Plain numpy, but for
-:func:`remove_from_collisions`, the one function that touches the MuJoCo model.
+:class:`masnet_mj.recovery.RecoveryMeter` measures the recovery from each event. Plain numpy,
+but for :func:`remove_from_collisions`, the one function that touches the MuJoCo model.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,7 +23,6 @@ if TYPE_CHECKING:
     from masnet_mj.partition import PartitionTracker
     from masnet_mj.scenario import Scenario
     from masnet_mj.scenario.fault_config import FaultConfig
-    from masnet_mj.tick import TickState
     from masnet_mj.world import World
 
 
@@ -137,46 +135,3 @@ def remove_from_collisions(world: World, robot: int) -> None:
     geom = world.hull_geom_ids[robot]
     world.model.geom_contype[geom] = 0
     world.model.geom_conaffinity[geom] = 0
-
-
-class RecoveryMeter:
-    """H1/H2 right after each fault event, and the time until H2 recovers.
-
-    Args:
-        schedule: The run's schedule (its ``applied`` events are read as they happen).
-    """
-
-    def __init__(self, schedule: FaultSchedule) -> None:
-        self.schedule = schedule
-        self.seen = 0
-        self.h2_before = float("nan")
-        self.events: list[dict[str, Any]] = []
-        self.open: list[tuple[dict[str, Any], float]] = []
-
-    def __call__(self, state: TickState) -> None:
-        for fault in self.schedule.applied[self.seen :]:
-            event: dict[str, Any] = {
-                "kind": fault.kind,
-                "time": state.time,
-                "h1_after": state.h1,
-                "h2_after": state.h2,
-                "h2_before": self.h2_before,
-                "recovery_factor": fault.recovery_factor,
-                "recovery_time": None,
-            }
-            self.events.append(event)
-            self.open.append((event, fault.recovery_factor * self.h2_before))
-        self.seen = len(self.schedule.applied)
-        still = []
-        for event, level in self.open:
-            if state.h2 <= level:
-                event["recovery_time"] = state.time - float(event["time"])
-            else:
-                still.append((event, level))
-        self.open = still
-        self.h2_before = state.h2
-
-    def summary(self) -> dict[str, Any]:
-        """``fault_events``: per event, H1/H2 after, H2 before, and ``recovery_time`` [s] until
-        H2 <= recovery_factor x H2 before (None: not by the end)."""
-        return {"fault_events": self.events}

@@ -29,16 +29,12 @@ import numpy as np
 from masnet_mj import control, metrics, mujoco_messages, streams
 from masnet_mj.ending import RunEnd
 from masnet_mj.exceptions import SimulationError
-from masnet_mj.faults import (
-    FaultSchedule,
-    RecoveryMeter,
-    partition_working,
-    remove_from_collisions,
-)
+from masnet_mj.faults import FaultSchedule, partition_working, remove_from_collisions
 from masnet_mj.fields import FieldModel, JobMeter, make_field_model
 from masnet_mj.layout import sensor_positions, start_positions
 from masnet_mj.partition import Partition, PartitionTracker
 from masnet_mj.policies import Observation, Policy, Targets, make_policy
+from masnet_mj.recovery import RecoveryMeter
 from masnet_mj.result import RunResult
 from masnet_mj.safety.base import Reference
 from masnet_mj.safety.factory import make_reference_filter
@@ -308,7 +304,7 @@ class Simulation:
         if self.field_model.evolves:
             meters.append(JobMeter(self.n, 1.0 / self.scenario.control.rate))
         if faults is not None:
-            meters.append(RecoveryMeter(faults))
+            meters.append(RecoveryMeter(faults, self.scenario.control.rate))
         return meters
 
     def _start(self, observers: tuple[Observer, ...] = (), spill: Path | None = None) -> _Episode:

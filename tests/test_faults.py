@@ -60,8 +60,10 @@ def test_consensus_rebalances_the_remaining_ten():
     assert not np.isin(last.partition.assignment, [3, 7]).any()
     event = summary["fault_events"][0]
     assert event["time"] == 15.0
-    assert event["recovery_time"] is not None
-    assert last.h2 <= event["recovery_factor"] * event["h2_before"]
+    # Judged by the ten's workload spread (CV^2), back within 2x of the twelve's before.
+    assert event["measure"] == "workload_cv2"
+    assert event["recovery_time"] is not None, event["recovery_reason"]
+    assert event["final_ratio"] <= event["recovery_factor"]
 
 
 def test_cvt_recovers_the_hole():

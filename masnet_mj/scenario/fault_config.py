@@ -23,8 +23,10 @@ class FaultConfig:
     ``remove = true`` without collisions. ``robot_joins``: robot ``robot`` waits, motors off, until
     ``time``. ``sensors_drop``: a random ``fraction`` of the working sensors reads 0 from ``time``
     on. ``links_fail``: from ``time`` on, each link of the policy fails with ``probability`` per
-    tick. ``recovery_factor``: H2 counts as recovered when back within this factor of its level
-    before the event.
+    tick. The recovery (``docs/metrics.md``): the measure's level, a trailing mean over
+    ``recovery_window`` seconds, counts as recovered from the tick from which it stays within
+    ``recovery_factor`` times its mean over the ``recovery_window`` seconds before the event to
+    the end, with at least ``recovery_hold`` seconds of run left to show it.
     """
 
     SECTION: ClassVar[str] = "faults"
@@ -35,7 +37,15 @@ class FaultConfig:
     remove: bool = field(default=False, metadata=meta(doc="true: no collisions once failed"))
     fraction: float = field(default=0.0, metadata=meta(nonneg=True, unit=True))
     probability: float = field(default=0.0, metadata=meta(nonneg=True, unit=True))
-    recovery_factor: float = field(default=2.0, metadata=meta(positive=True))
+    recovery_factor: float = field(
+        default=2.0, metadata=meta(positive=True, doc="band: this many times the baseline")
+    )
+    recovery_window: float = field(
+        default=2.0, metadata=meta(positive=True, doc="[s] of the baseline and of the level")
+    )
+    recovery_hold: float = field(
+        default=2.0, metadata=meta(nonneg=True, doc="[s] in the band, at least, to the end")
+    )
 
     def __post_init__(self) -> None:
         check_fields(self, self.SECTION)
