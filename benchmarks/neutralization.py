@@ -7,6 +7,7 @@ Runs each ``scenarios/<name>.toml`` with ``policy.algorithm`` = cvt and consensu
 (the seed draws the robots' start), one run at a time, and prints ONE JSON object on stdout
 (progress on stderr): per scenario and algorithm, each seed's ``time_to_clean`` [s] (None: not
 clean by the end), ``gas_final`` [density m^2], ``idle_time_mean`` [s] and
+``idle_fraction_mean`` (idle until clean, and as a fraction of the job: ``docs/metrics.md``) and
 ``neutralizer_used_cv``, their medians, and the seeds on which consensus cleaned sooner.
 """
 
@@ -26,7 +27,13 @@ from masnet_mj.scenario import load_scenario  # noqa: E402
 from masnet_mj.simulation import Simulation  # noqa: E402
 
 ALGORITHMS = ("cvt", "consensus")
-FIGURES = ("time_to_clean", "gas_final", "idle_time_mean", "neutralizer_used_cv")
+FIGURES = (
+    "time_to_clean",
+    "gas_final",
+    "idle_time_mean",
+    "idle_fraction_mean",
+    "neutralizer_used_cv",
+)
 
 
 def _median(values: list[Any]) -> float | None:
