@@ -23,3 +23,22 @@ def test_fewer_than_two_values_have_no_interval():
 def test_equal_values_have_a_collapsed_interval():
     same = describe([1.5, 1.5, 1.5])
     assert same["ci_low"] == same["ci_high"] == 1.5
+
+
+def test_where_bca_is_not_finite_the_interval_is_the_percentile_bootstrap():
+    import numpy as np
+    from scipy import stats
+
+    # The jackknife's squares underflow: BCa's acceleration is 0/0 and its ends NaN.
+    values = [0.0, 0.0, 1e-300]
+    percentile = stats.bootstrap(
+        (np.array(values),),
+        np.mean,
+        confidence_level=0.95,
+        n_resamples=9999,
+        method="percentile",
+        random_state=np.random.default_rng(0),
+    ).confidence_interval
+    row = describe(values)
+    assert (row["ci_low"], row["ci_high"]) == (float(percentile.low), float(percentile.high))
+    assert row["ci_low"] <= row["mean"] <= row["ci_high"]

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from masnet_mj.reproduce import measures, verdict
+from masnet_mj.reproduce import Claim, measures, verdict
 
 
 def test_idle_robots_count_workloads_far_below_the_mean():
@@ -37,7 +38,25 @@ def test_mode_switch_rate_counts_changes_per_robot_per_second():
     assert measures.mode_switch_rate(t, modes) == 0.5
 
 
-def test_verdict_is_computed_from_the_fractions():
-    assert verdict([1.0, 0.95]) == "reproduced"
-    assert verdict([1.0, 0.2]) == "partly"
-    assert verdict([0.4]) == "not reproduced"
+def test_verdict_is_computed_from_the_share_of_seeds_meeting_the_whole_criterion():
+    assert verdict(0.9) == "reproduced" and verdict(0.5) == "partly"
+    assert verdict(0.4) == "not reproduced"
+
+
+def _claim(*parts: tuple[bool, ...]) -> Claim:
+    return Claim("C0", "", "", "", parts, {})
+
+
+def test_a_claim_passes_only_on_what_it_says():
+    # C7 as measured: part (a) on 19 of 20 seeds, part (b) on none. The old rule (any part
+    # on >= 50 % of the seeds) said "partly"; no seed meets the claim.
+    c7 = _claim((True,) * 19 + (False,), (False,) * 20)
+    assert c7.fractions == (0.95, 0.0) and c7.met == 0.0
+    assert c7.verdict == "not reproduced"
+    # Each part on 60 % of the seeds, but on different seeds: 20 % meet both.
+    a = (True, True, True, False, False)
+    b = (False, False, True, True, True)
+    assert _claim(a, b).met == pytest.approx(0.2) and _claim(a, b).verdict == "not reproduced"
+    # The same shares on the same seeds: 60 % meet both -> partly.
+    assert _claim(a, a).met == pytest.approx(0.6) and _claim(a, a).verdict == "partly"
+    assert _claim((True,) * 10, (True,) * 9 + (False,)).verdict == "reproduced"

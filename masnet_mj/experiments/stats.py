@@ -1,4 +1,14 @@
-"""The spread of a figure over seeds: median, quartiles, mean and its bootstrap interval."""
+"""The spread of a figure over seeds: median, quartiles, mean and its bootstrap interval.
+
+The interval is scipy's BCa bootstrap of the mean (bias-corrected and accelerated), 9999
+resamples from a fixed seed. BCa's ends are not finite when its acceleration (a ratio of
+jackknife sums of cubes and squares) is 0/0 or overflows, as for values near the float range's
+ends ([0, 0, 1e-300]: the squares underflow to 0; [1e300, 1e300, 1]: the cubes overflow), or
+when its bias correction is infinite (no resample's mean below the sample's). Then, and only
+then, the interval is the **percentile** bootstrap from the same seed (the 2.5 % and 97.5 %
+quantiles of the resampled means): always defined, not corrected for bias or skew. All values
+equal: the interval is the value. Said to readers in ``docs/metrics.md`` and ``docs/sweeps.md``.
+"""
 
 from __future__ import annotations
 
@@ -24,8 +34,9 @@ def describe(values: Sequence[float]) -> dict[str, float | int | None]:
         values: Finite values (one per seed). Shape (n,).
 
     Returns:
-        The statistics; the interval is None for fewer than two values, and collapses to the
-        value when all values are equal (no resample differs; BCa is undefined there).
+        The statistics; the interval is None for fewer than two values, collapses to the
+        value when all values are equal (no resample differs; BCa is undefined there), and is
+        the percentile interval where BCa's is not finite (see the module docstring).
     """
     data = np.asarray(values, dtype=float)
     n = int(data.size)
@@ -51,6 +62,7 @@ def describe(values: Sequence[float]) -> dict[str, float | int | None]:
 
 
 def _interval(data: np.ndarray) -> tuple[float, float]:
+    """The BCa interval of the mean, or the percentile interval where BCa's is not finite."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # BCa's warnings on tiny samples: the fallback below
         result = stats.bootstrap(
@@ -62,8 +74,8 @@ def _interval(data: np.ndarray) -> tuple[float, float]:
         )
         low, high = result.confidence_interval
         if not (np.isfinite(low) and np.isfinite(high)):
-            # BCa is undefined when almost every resample has the same mean (two values,
-            # one outlier); the percentile interval is always defined.
+            # BCa's acceleration is 0/0 or overflows (see the module docstring); the
+            # percentile interval is always defined.
             result = stats.bootstrap(
                 (data,),
                 np.mean,

@@ -1,10 +1,12 @@
 """The paper's seven claims, each measured over seeds and judged by a stated criterion.
 
 Every claim is a function of the study's runs (variant -> run folders in seed order, the same
-seeds for every variant, so that runs pair by seed) returning a :class:`Claim`. Its verdict is
-computed from the fractions of seeds meeting each part of the criterion: every part met by at
-least :data:`REPRODUCED` of the seeds -> reproduced; some part by at least :data:`PARTLY` ->
-partly; otherwise not reproduced.
+seeds for every variant, so that runs pair by seed) returning a :class:`Claim`. A claim passes
+only on what it says: a seed meets it when it meets *every* part of its criterion, and the
+verdict is computed from the fraction of seeds that do (:attr:`Claim.met`): at least
+:data:`REPRODUCED` -> reproduced; at least :data:`PARTLY` -> partly; otherwise not
+reproduced. The fractions per part are reported beside, never decide alone (before, a claim
+whose part (a) held on 95 % of the seeds and part (b) on none was "partly").
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ class Claim:
         statement: What the paper says, with its figures.
         measured: The measured medians and spreads over seeds, as text.
         criterion: The criterion applied to each seed, as text.
-        fractions: The fraction of seeds meeting each part of the criterion.
+        parts: Per part of the criterion, whether each seed meets it (seeds in order).
         values: The per-seed values behind ``measured``, by name, for the figures.
     """
 
@@ -39,20 +41,32 @@ class Claim:
     statement: str
     measured: str
     criterion: str
-    fractions: tuple[float, ...]
+    parts: tuple[tuple[bool, ...], ...]
     values: dict[str, list[float]]
 
     @property
+    def fractions(self) -> tuple[float, ...]:
+        """The fraction of seeds meeting each part of the criterion."""
+        return tuple(_fraction(part) for part in self.parts)
+
+    @property
+    def met(self) -> float:
+        """The fraction of seeds meeting every part of the criterion at once."""
+        if not self.parts:
+            return 0.0
+        return _fraction([all(seed) for seed in zip(*self.parts, strict=True)])
+
+    @property
     def verdict(self) -> str:
-        """reproduced / partly / not reproduced, from :attr:`fractions`."""
-        return verdict(self.fractions)
+        """reproduced / partly / not reproduced, from :attr:`met`."""
+        return verdict(self.met)
 
 
-def verdict(fractions: Sequence[float]) -> str:
-    """The verdict for these fractions of seeds meeting each part of a criterion."""
-    if fractions and min(fractions) >= REPRODUCED:
+def verdict(met: float) -> str:
+    """The verdict for this fraction of seeds meeting a whole criterion (every part)."""
+    if met >= REPRODUCED:
         return "reproduced"
-    if fractions and max(fractions) >= PARTLY:
+    if met >= PARTLY:
         return "partly"
     return "not reproduced"
 
@@ -64,6 +78,7 @@ def spread(values: Sequence[float], fmt: str = ".3g") -> str:
 
 
 def _fraction(flags: Sequence[bool]) -> float:
+    """The share of True in ``flags``; 0 for none (no seed meets a claim with no seeds)."""
     return float(np.mean(flags)) if len(flags) else 0.0
 
 
@@ -82,7 +97,7 @@ def c1_cvt_converges(runs: Runs) -> Claim:
         "goes to zero (Fig. 2).",
         f"final mean distance to centroid {spread(final)} m (initial {spread(first)} m)",
         "final distance < 0.01 m (1 % of the arena) and < 10 % of the initial one",
-        (_fraction(ok),),
+        (tuple(ok),),
         {"final distance to centroid [m]": final},
     )
 
@@ -97,7 +112,7 @@ def c2_cvt_unbalanced(runs: Runs) -> Claim:
         "workload (Fig. 4).",
         f"idle robots {spread(idle)} of 12; H2 tail mean {spread(h2)}",
         f"at least one robot with tail-mean workload < {measures.IDLE_FRACTION:.0%} of the mean",
-        (_fraction([k >= 1 for k in idle]),),
+        (tuple(k >= 1 for k in idle),),
         {"idle robots (CVT)": [float(k) for k in idle]},
     )
 
@@ -112,7 +127,7 @@ def _ratio_claim(runs: Runs, metric: str, key: str, statement: str) -> Claim:
         statement,
         f"{metric} consensus / CVT, paired by seed: {spread(ratio)}",
         "ratio < 1 (consensus lower than CVT with the same seed)",
-        (_fraction([r < 1 for r in ratio]),),
+        (tuple(r < 1 for r in ratio),),
         {f"{metric} consensus / CVT": ratio},
     )
 
@@ -150,7 +165,7 @@ def c5_moving_sources_shared(runs: Runs) -> Claim:
         f"idle robots {spread(idle)}; fewest robots at a source {spread([s[0] for s in spreads])},"
         f" most {spread([s[1] for s in spreads])}",
         "(a) no idle robot over the tail; (b) every source the nearest of 2 to 4 robots at the end",
-        (_fraction(ok_idle), _fraction(ok_three)),
+        (tuple(ok_idle), tuple(ok_three)),
         {
             "idle robots (moving sources)": [float(k) for k in idle],
             "fewest robots at a source": [float(s[0]) for s in spreads],
@@ -176,7 +191,7 @@ def c6_exact_same_but_slower(runs: Runs) -> Claim:
         f"matched distance between final configurations {spread(distance)} m; wall time "
         f"exact / discrete {spread(cost)}",
         "(a) matched mean distance < 0.02 m; (b) wall-time ratio > 1",
-        (_fraction([d < 0.02 for d in distance]), _fraction([c > 1 for c in cost])),
+        (tuple(d < 0.02 for d in distance), tuple(c > 1 for c in cost)),
         {"final configurations apart [m]": distance, "wall time exact / discrete": cost},
     )
 
@@ -202,9 +217,12 @@ def c7_complete_graph_oscillates(runs: Runs) -> Claim:
         f"{spread(switches['consensus'])}, complete {spread(switches['complete-graph'])}",
         "over the last 25 % of the run: (a) complete / BA mean speed > 2; (b) more mode "
         "switches with the complete graph",
-        (_fraction([r > 2 for r in ratio]), _fraction(more)),
+        (tuple(r > 2 for r in ratio), tuple(more)),
         {"tail speed BA [m/s]": speed["consensus"],
-         "tail speed complete [m/s]": speed["complete-graph"]},
+         "tail speed complete [m/s]": speed["complete-graph"],
+         # The switches decide part (b): drawn beside the speeds.
+         "mode switches BA [1/(robot s)]": switches["consensus"],
+         "mode switches complete [1/(robot s)]": switches["complete-graph"]},
     )  # fmt: skip
 
 
