@@ -8,14 +8,16 @@ Runs ``scenarios/paper-static-consensus.toml`` with ``policy.algorithm`` set to 
 a time, and prints ONE JSON object on stdout (progress on stderr): per policy, the median over
 seeds of the run summary's ``h1_tail_mean`` and ``h2_tail_mean`` (the last 10 % of the rows;
 measured on the cells each robot serves: the nearest-robot cells for CVT and consensus, the
-power cells for power-equitable) and their ratios to CVT's; ``voronoi_h1_tail_mean`` and
-``voronoi_h2_tail_mean``, the same on the nearest-robot cells of the same positions; and
-``worst_gap_final``, the largest |M_i - mean| / mean of the served cells at the end.
+power cells for power-equitable) and their ratios to CVT's; ``h1_voronoi_tail_mean`` and
+``h2_voronoi_tail_mean`` (the summary's), the same on the nearest-robot cells of the same
+positions (the paper's eq. 2 and 5), and their ratios to CVT's; ``worst_gap_final``, the largest
+|M_i - mean| / mean of the served cells at the end; and for CVT, ``power_cells_at_final_*``:
+equal-workload power cells at CVT's own final positions (a long dual ascent), their H1, H2 and
+H1 over CVT's final H1.
 """
 
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
@@ -25,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the checkout'
 
 from benchmarks import seed_study
 from masnet_mj.metrics import information_uncertainty, workload_imbalance
-from masnet_mj.partition import partition
+from masnet_mj.partition.equitable import equalize_weights
 from masnet_mj.scenario import load_scenario
 from masnet_mj.simulation import Simulation
 from masnet_mj.tick import TickState
@@ -39,26 +41,49 @@ def measure(algorithm: str, seed: int, duration: float) -> dict[str, float]:
         seed_study.SCENARIO, [f"policy.algorithm={algorithm}"], seed=seed, duration=duration
     )
     simulation = Simulation(scenario)
-    sensors, area = simulation.sensors, simulation.cell_area
-    voronoi: list[tuple[float, float]] = []
+    last: list[TickState] = []
 
-    def observe(state: TickState) -> None:
-        cells = partition(sensors, state.readings, state.positions, area)
-        h1 = information_uncertainty(
-            sensors, state.readings, state.positions, cells.assignment, area
-        )
-        voronoi.append((h1, workload_imbalance(cells.masses)))
+    def keep_last(state: TickState) -> None:
+        last[:] = [state]
 
-    result = simulation.run([observe])
+    result = simulation.run([keep_last])
     summary = result.summary()
-    tail = max(1, math.ceil(0.1 * len(voronoi)))  # the summary's tail
     masses = result.workloads[-1]
+    figures = {
+        key: summary[key]
+        for key in (
+            "h1_tail_mean",
+            "h2_tail_mean",
+            "h1_voronoi_tail_mean",
+            "h2_voronoi_tail_mean",
+        )
+    }
+    figures["worst_gap_final"] = float(np.max(np.abs(masses - masses.mean())) / masses.mean())
+    if algorithm == "cvt":
+        figures.update(_power_cells_at(simulation, last[-1]))
+    return figures
+
+
+def _power_cells_at(simulation: Simulation, state: TickState) -> dict[str, float]:
+    """Equal-workload power cells at the final positions of a run, by a long dual ascent: H1
+    and H2 on them, and H1 over the run's own final H1 on its Voronoi cells."""
+    sensors, area = simulation.sensors, simulation.cell_area
+    balance = equalize_weights(
+        sensors,
+        state.readings,
+        state.positions,
+        area,
+        np.zeros(len(state.positions)),
+        1.0,
+        max_evaluations=2000,
+        rtol=1e-6,
+    )
+    cells = balance.partition
+    h1 = information_uncertainty(sensors, state.readings, state.positions, cells.assignment, area)
     return {
-        "h1_tail_mean": summary["h1_tail_mean"],
-        "h2_tail_mean": summary["h2_tail_mean"],
-        "voronoi_h1_tail_mean": float(np.mean([h for h, _ in voronoi[-tail:]])),
-        "voronoi_h2_tail_mean": float(np.mean([h for _, h in voronoi[-tail:]])),
-        "worst_gap_final": float(np.max(np.abs(masses - masses.mean())) / masses.mean()),
+        "power_cells_at_final_h1": h1,
+        "power_cells_at_final_h2": workload_imbalance(cells.masses),
+        "power_cells_at_final_h1_over_voronoi": h1 / state.h1,
     }
 
 
@@ -72,6 +97,15 @@ def main() -> None:
     for figures in policies.values():
         for key in ("h1_tail_mean", "h2_tail_mean"):
             figures[key.replace("_mean", "_over_cvt")] = figures[key] / cvt[key]
+            # On equal terms: both on the paper's Voronoi cells.
+            voronoi = key.replace("_tail", "_voronoi_tail")
+            figures[voronoi.replace("_mean", "_over_cvt")] = figures[voronoi] / cvt[voronoi]
+    for figures in policies.values():
+        # Per seed, on equal terms (both on the Voronoi cells), beside the ratio of medians.
+        figures["h2_voronoi_tail_over_cvt_per_seed"] = [
+            run["h2_voronoi_tail_mean"] / base["h2_voronoi_tail_mean"]
+            for run, base in zip(figures["per_seed"], cvt["per_seed"], strict=True)
+        ]
     seed_study.report(args, "policies", policies, load, started)
 
 

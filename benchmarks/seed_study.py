@@ -34,7 +34,8 @@ def study(
     measure: Callable[[str, int], dict[str, float]],
     seeds: int,
 ) -> dict[str, dict[str, Any]]:
-    """Per setting: the median over seeds of each figure, and under ``worst_seed`` the largest.
+    """Per setting: the median over seeds of each figure, under ``worst_seed`` the largest, and
+    under ``per_seed`` each seed's.
 
     Args:
         settings: Labels, each measured for seeds 0..seeds-1 in turn (progress on stderr).
@@ -49,6 +50,8 @@ def study(
             runs.append(measure(label, seed))
         figures: dict[str, Any] = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
         figures["worst_seed"] = {k: max(r[k] for r in runs) for k in runs[0]}
+        # Each seed's figures too: a ratio of medians hides the spread of per-seed ratios.
+        figures["per_seed"] = runs
         results[label] = figures
     return results
 

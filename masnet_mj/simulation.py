@@ -33,6 +33,7 @@ from masnet_mj.faults import FaultSchedule, partition_working, remove_from_colli
 from masnet_mj.fields import FieldModel, JobMeter, make_field_model
 from masnet_mj.layout import sensor_positions, start_positions
 from masnet_mj.partition import Partition, PartitionTracker
+from masnet_mj.partitions_meter import PartitionsMeter
 from masnet_mj.policies import Observation, Policy, Targets, make_policy
 from masnet_mj.recovery import RecoveryMeter
 from masnet_mj.result import RunResult
@@ -299,12 +300,14 @@ class Simulation:
         episode.done = state.final or episode.end.check(state, episode.stop, self.info)
 
     def _meters(self, faults: FaultSchedule | None) -> list[Meter]:
-        """This run's meters: the job of cleaning when the gas evolves, recovery from faults."""
+        """This run's meters: the job of cleaning when the gas evolves, recovery from faults,
+        and H1/H2 on both partitions."""
         meters: list[Meter] = []
         if self.field_model.evolves:
             meters.append(JobMeter(self.n, 1.0 / self.scenario.control.rate))
         if faults is not None:
             meters.append(RecoveryMeter(faults, self.scenario.control.rate))
+        meters.append(PartitionsMeter())
         return meters
 
     def _start(self, observers: tuple[Observer, ...] = (), spill: Path | None = None) -> _Episode:
@@ -371,7 +374,11 @@ class Simulation:
             positions, velocities, part, sources, readings, links_up, ridges=episode.ridges
         )
         decision = self.policy.decide(observation, episode.policy_rng)
+        extra = self.field_model.extra()
         if decision.served is not None:
+            # The paper's H1, H2 (eq. 2, 5) are on the Voronoi cells: kept beside the served
+            # cells' (docs/metrics.md), as columns of the run's rows.
+            extra.update(h1_voronoi=h1, h2_voronoi=h2)
             part, h1, h2 = self._served(decision.served, positions, readings, episode)
         targets = decision.targets
         if self.policy.placeholder:
@@ -401,7 +408,7 @@ class Simulation:
             field=self.field_model.snapshot(sources, tick),
             arena_size=self.scenario.arena_size,
             policy_cells=decision.cells,
-            extra=self.field_model.extra(),
+            extra=extra,
             working=None if episode.faults is None else episode.faults.working.copy(),
             ridges=episode.ridges,
         )

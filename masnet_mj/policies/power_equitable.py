@@ -1,16 +1,22 @@
-"""The equitable baseline: every robot drives to the centroid of its equal-workload power cell.
+"""The equitable baseline: every robot drives to the centroid of its power cell, whose weights
+a dual ascent moves toward equal workloads.
 
-The sensors are split by a power diagram (sensor j to argmin_i |q_j - p_i|^2 - w_i) whose
-weights w are adjusted each tick by dual ascent (:func:`~masnet_mj.partition.equitable.
-equalize_weights`) so that every cell carries the same workload; each robot then targets its
-power cell's density-weighted centroid, a Lloyd step on centroidal power diagrams of equal mass
-(Cortés 2010; Pavone, Arsie, Frazzoli, Bullo 2011; Bourne and Roper 2015). It is the reference
-the consensus's balance is measured against, not a networked algorithm: it is centralised
-(one dual ascent over all the sensors' readings), where consensus only talks to neighbours.
+The sensors are split by a power diagram (sensor j to argmin_i |q_j - p_i|^2 - w_i). Each tick
+the weights w take at most :data:`EVALUATIONS_PER_TICK` power assignments of dual ascent
+(:func:`~masnet_mj.partition.equitable.equalize_weights`), warm-started from the last tick's,
+toward workloads within :data:`WORKLOAD_RTOL` of the mean (so the cells are equal only once the
+ascent has caught up, not on every tick); each robot then targets its power cell's
+density-weighted centroid, a Lloyd step on centroidal power diagrams of equal mass (Cortés
+2010; Pavone, Arsie, Frazzoli, Bullo 2011; Bourne and Roper 2015). It is centralised (one
+ascent over all the sensors' readings), where consensus only talks to neighbours.
 
-The robots serve their power cells (``Decision.served``), so the loop measures H1 and H2 on
-those cells, not on the ordinary Voronoi partition (nearest robot); the power cells are also
-:attr:`PowerEquitablePolicy.power_cells`.
+The robots serve their power cells (``Decision.served``, also :attr:`PowerEquitablePolicy.
+power_cells`): the run's ``h1``, ``h2`` are measured on them, and the paper's, on the Voronoi
+cells of the same positions (eq. 2, 5), are reported beside as ``h1_voronoi``, ``h2_voronoi``
+(``docs/metrics.md``). Its near-zero H2 is a property of the partition it draws, not of where
+its robots stand: on the Voronoi cells its H2 is about consensus's (0.1-0.25x CVT's), and
+equal-workload power cells drawn at CVT's own final positions are as balanced. It is a
+baseline for the balance a partition can give, not a policy that beats consensus on eq. 5.
 """
 
 from __future__ import annotations
