@@ -14,7 +14,7 @@ The robots serve their power cells (``Decision.served``, also :attr:`PowerEquita
 power_cells`): the run's ``h1``, ``h2`` are measured on them, and the paper's, on the Voronoi
 cells of the same positions (eq. 2, 5), are reported beside as ``h1_voronoi``, ``h2_voronoi``
 (``docs/metrics.md``). Its near-zero H2 is a property of the partition it draws, not of where
-its robots stand: on the Voronoi cells its H2 is about consensus's (0.1-0.25x CVT's), and
+its robots stand: on the Voronoi cells its H2 is about consensus's (0.13-0.24x CVT's per seed), and
 equal-workload power cells drawn at CVT's own final positions are as balanced. It is a
 baseline for the balance a partition can give, not a policy that beats consensus on eq. 5.
 """
