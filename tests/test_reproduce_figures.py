@@ -77,9 +77,9 @@ def test_counts_have_integer_ticks(study):
 
 def test_c7_shows_the_mode_switches_that_decide_it(study):
     runs, claims = study
-    ax = _panels(claims, "C7")["mode switches [1/s]"]
+    ax = _panels(claims, "C7")["mode switches [1/(robot s)]"]
     labels = [t.get_text() for t in ax.get_xticklabels()]
-    assert labels == ["mode switches BA [1/s]", "mode switches complete [1/s]"]
+    assert labels == ["mode switches BA [1/(robot s)]", "mode switches complete [1/(robot s)]"]
     for points, variant in zip(ax.collections, ("consensus", "complete-graph"), strict=True):
         expected = [
             mode_switch_rate(r.trajectories["t"], r.trajectories["modes"]) for r in runs[variant]
