@@ -290,8 +290,11 @@ class Simulation:
         episode.series.add(state)
         for meter in episode.meters:
             meter(state)
-        for observe in episode.observers:
-            observe(state)
+        if episode.observers:
+            # Observers get read-only views: none can change what the run or another sees.
+            seen = state.read_only()
+            for observe in episode.observers:
+                observe(seen)
         episode.state = state
         episode.done = state.final or episode.end.check(state, episode.stop, self.info)
 

@@ -147,6 +147,14 @@ class TickState:
         except ValueError:  # qhull failed (coincident robots): no cells to show
             return None
 
+    def read_only(self) -> TickState:
+        """The same state with every array (its own, and those of its partition, targets and
+        reference) a read-only view: what observers are handed, so that one cannot change what
+        the run and the other observers see. The run's own arrays stay as they are."""
+        state = object.__new__(TickState)
+        state.__dict__.update({k: _read_only(v) for k, v in self.__dict__.items()})
+        return state
+
     def with_decision(self, targets: Targets, reference: Reference) -> TickState:
         """The same tick decided otherwise: these targets and reference, every measurement
         kept (``dataclasses.replace`` would do it, at several times the cost)."""
@@ -158,3 +166,15 @@ class TickState:
     def encroaching(self) -> int:
         """Robots encroaching on a busier neighbour this tick."""
         return int(np.count_nonzero(self.targets.modes == MODE_ENCROACH))
+
+
+def _read_only(value: Any) -> Any:
+    """A read-only view of an array, a named tuple of read-only views for a named tuple (the
+    partition, the targets, the reference); anything else as it is."""
+    if isinstance(value, np.ndarray):
+        view = value.view()
+        view.flags.writeable = False
+        return view
+    if isinstance(value, tuple) and hasattr(value, "_fields"):
+        return type(value)(*(_read_only(item) for item in value))
+    return value

@@ -8,6 +8,7 @@ Written with imageio (its ffmpeg plugin for MP4, Pillow for GIF): the optional e
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -252,7 +253,11 @@ class VideoWriter:
         self._floor = floor_pixels(view, size, arena_size) if field else None
         self._phi: np.ndarray | None = None
         self._peak = 0.0
-        self._writer = open_writer(path, fps)
+        # The frames go to a hidden file beside ``path`` (its suffix kept: it names the
+        # format), renamed to ``path`` once the encoder has finished it: a run killed while it
+        # writes leaves no half video under the name the user gave.
+        self.partial = path.with_name(f".{path.stem}.partial{path.suffix}")
+        self._writer = open_writer(self.partial, fps)
         self._last_slot = -1
         self.written = 0
 
@@ -282,9 +287,12 @@ class VideoWriter:
         self.written += 1
 
     def close(self) -> str | None:
-        """Finish the file; None, or in one line why it could not be written."""
+        """Finish the file and move it to its name; None, or in one line why it could not be
+        written (then nothing is left of it)."""
         try:
             self._writer.close()
+            os.replace(self.partial, self.path)
         except (OSError, RuntimeError) as exc:
+            self.partial.unlink(missing_ok=True)
             return f"{self.path}: video not completed: {str(exc).splitlines()[0]}"
         return None

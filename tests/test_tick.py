@@ -114,3 +114,33 @@ def test_cells_read_the_runs_memo_and_equal_the_cells_without_it() -> None:
     for a, b in zip(through, plain, strict=True):
         np.testing.assert_array_equal(a, b)
     assert handed and all(r is kept for r in handed)  # no second qhull diagram
+
+
+def test_observers_are_handed_read_only_views_and_the_run_is_unchanged(scenario_dir) -> None:
+    from masnet_mj.scenario import load_scenario
+    from masnet_mj.simulation import Simulation
+
+    scenario = load_scenario(scenario_dir / "paper-static-consensus.toml", duration=0.4)
+    seen: list[TickState] = []
+    refused: list[str] = []
+
+    def meddle(state: TickState) -> None:
+        seen.append(state)
+        for name, array in [
+            ("positions", state.positions),
+            ("readings", state.readings),
+            ("masses", state.partition.masses),
+            ("centroids", state.partition.centroids),
+            ("targets", state.targets.positions),
+            ("reference", state.reference.positions),
+        ]:
+            try:
+                array[0] = 0.0
+            except ValueError:
+                refused.append(name)
+
+    watched = Simulation(scenario).run(observers=[meddle]).summary()
+    alone = Simulation(scenario).run().summary()
+    assert len(refused) == 6 * len(seen) and len(seen) == 21
+    for key in ("h1_final", "h2_final", "workloads_final", "positions_final"):
+        assert watched[key] == alone[key], key

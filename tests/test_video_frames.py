@@ -99,7 +99,10 @@ def _video(path: Path, field: bool) -> np.ndarray:
     writer = VideoWriter(path, 10.0, sim.scenario.control.rate, lambda: GREY.copy(), VIEW, SIZE,
                          sim.info.hull_radius, sim.info.arena_size, field=field)  # fmt: skip
     sim.run(observers=[writer])
+    # Until closed, nothing is under the user's name (the frames go to writer.partial).
+    assert not path.exists()
     assert writer.close() is None
+    assert path.exists() and not writer.partial.exists()
     return np.asarray(iio.imread(path, index=None))
 
 

@@ -190,23 +190,36 @@ def _run_recorded(
         name=sim.scenario.name,
         layout=recording.blueprint(camera=camera is not None, arena_size=sim.info.arena_size),
     )
-    recorder = recording.Recorder(
-        sim.info,
-        stream,
-        hz=args.rrd_hz if args.rrd_hz is not None else recording.DEFAULT_HZ,
-        scenario_text=recording.scenario_document(sim.scenario.path, given_overrides(args)),
-        frames=camera.render if camera is not None else None,
+    # First: the recording is finished before the camera it reads goes. Registered as soon as
+    # the stream exists: a stop while the recorder logs the run's static data (a few hundred
+    # ms) must not leave the partial file behind.
+    made: list[Any] = []
+    closers.insert(0, lambda: _close_recording(made, stream, partial, args.rrd))
+    made.append(
+        recording.Recorder(
+            sim.info,
+            stream,
+            hz=args.rrd_hz if args.rrd_hz is not None else recording.DEFAULT_HZ,
+            scenario_text=recording.scenario_document(sim.scenario.path, given_overrides(args)),
+            frames=camera.render if camera is not None else None,
+        )
     )
-    # First: the recording is finished before the camera it reads goes.
-    closers.insert(0, lambda: _close_recording(recorder, partial, args.rrd))
-    return sim.run(observers=[*observers, recorder], progress=True, spill=observers[0].spill)
+    return sim.run(observers=[*observers, made[0]], progress=True, spill=observers[0].spill)
 
 
-def _close_recording(recorder: Any, partial: Path | None, rrd: Path | None) -> str | None:
-    """Close the recorder, move the recording into place; None, or why it failed (one line)."""
+def _close_recording(
+    made: list[Any], stream: Any, partial: Path | None, rrd: Path | None
+) -> str | None:
+    """Close the recorder (``made``: it, or nothing if the stop came while it was being made)
+    and move the recording into place; None, or why it failed (one line)."""
     from masnet_mj.output import disk_full, write_error
 
-    failure = recorder.close()
+    if not made:  # stopped before the recorder existed: no recording, nothing left of it
+        stream.disconnect()
+        if partial is not None:
+            partial.unlink(missing_ok=True)
+        return None
+    failure = made[0].close()
     if partial is None or rrd is None:
         return failure
     if failure is None:
