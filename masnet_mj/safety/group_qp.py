@@ -168,12 +168,6 @@ class GroupQp:
             rows[np.arange(len(pairs))[:, None], columns] = values
         return rows, bound
 
-    def measure(self, pairs: np.ndarray, positions: np.ndarray) -> PairGeometry:
-        """Robot index pairs (shape (m, 2) int) measured at ``positions`` (shape (n, 2) [m])."""
-        first, second = pairs[:, 0], pairs[:, 1]
-        radius_sum = self.hull_radius[first] + self.hull_radius[second]
-        return PairGeometry.measure(positions, first, second, radius_sum)
-
     def pair_rows(
         self, pairs: np.ndarray | PairGeometry, positions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -188,7 +182,7 @@ class GroupQp:
             positions: Every robot's position. Shape (n, 2) [m].
         """
         if not isinstance(pairs, PairGeometry):
-            pairs = self.measure(pairs, positions)
+            pairs = PairGeometry.of_hulls(positions, pairs, self.hull_radius)
         near = pairs.gap < self.rule.detection_distance
         if not near.all():
             pairs = pairs.take(near)

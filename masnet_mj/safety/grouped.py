@@ -105,7 +105,7 @@ class GroupedSolver:
         pairs = self.pairs_in_reach(positions, removed, coasting)
         first, second = pairs[:, 0], pairs[:, 1]
         # Every pair within reach, measured once for the tick (:mod:`~masnet_mj.safety.rows`).
-        measured = self.measure(positions, pairs)
+        measured = PairGeometry.of_hulls(positions, pairs, self.hull_radius)
         labels = self._starting_groups(step, pairs, measured)
         merged = [pairs[:0]]
         held = np.zeros(n, dtype=bool)
@@ -127,20 +127,15 @@ class GroupedSolver:
             for members, inside in zip(
                 members_by_group(labels, groups), pairs_by_group(labels, pairs, groups), strict=True
             ):
+                # The group's pairs as the tick measured them: its QP's rows read them.
                 v[members], held[members] = self.solve_group(
-                    members, inside, positions, targets, alpha, fixed
+                    members, measured.take(inside), positions, targets, alpha, fixed
                 )
                 step[members] = np.where(held[members, None], 0.0, v[members] * self.dt)
         tight = pairs[separable.binds(measured, step)]
         self.remember(tight, np.concatenate(merged), labels)
         self.last_step = np.where(held[:, None], 0.0, step)
         return v, held
-
-    def measure(self, positions: np.ndarray, pairs: np.ndarray) -> PairGeometry:
-        """The pairs (shape (m, 2) int) measured at ``positions`` (shape (n, 2) [m])."""
-        first, second = pairs[:, 0], pairs[:, 1]
-        radius_sum = self.hull_radius[first] + self.hull_radius[second]
-        return PairGeometry.measure(positions, first, second, radius_sum)
 
     def _starting_groups(
         self, step: np.ndarray, pairs: np.ndarray, measured: PairGeometry
@@ -227,13 +222,14 @@ class GroupedSolver:
     def solve_group(
         self,
         members: np.ndarray,
-        pairs: np.ndarray,
+        pairs: np.ndarray | PairGeometry,
         positions: np.ndarray,
         targets: np.ndarray,
         alpha: np.ndarray,
         fixed: np.ndarray | None = None,
     ) -> tuple[np.ndarray, bool]:
         """One group's velocity, shape (k, 2) [m/s] (zero if failed), and whether it failed;
+        ``pairs``: the group's robot pairs, shape (m, 2) int, or as the tick measured them;
         ``fixed``: every robot's given step, NaN where the QP chooses it (or None)."""
         self.group_solves += 1
         self.largest_group = max(self.largest_group, len(members))

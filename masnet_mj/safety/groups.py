@@ -90,7 +90,8 @@ def members_by_group(labels: np.ndarray, groups: np.ndarray) -> list[np.ndarray]
 
 
 def pairs_by_group(labels: np.ndarray, pairs: np.ndarray, groups: np.ndarray) -> list[np.ndarray]:
-    """The pairs inside each of ``groups`` (both robots in it), in their order in ``pairs``.
+    """The indices into ``pairs`` of the pairs inside each of ``groups`` (both robots in it),
+    in their order in ``pairs``; each shape (k,) int.
 
     Args:
         labels: Group label per robot. Shape (n,) int.
@@ -103,7 +104,7 @@ def pairs_by_group(labels: np.ndarray, pairs: np.ndarray, groups: np.ndarray) ->
     sorted_labels = label[order]
     start = np.searchsorted(sorted_labels, groups, side="left")
     stop = np.searchsorted(sorted_labels, groups, side="right")
-    return [pairs[order[i:j]] for i, j in zip(start, stop, strict=True)]
+    return [order[i:j] for i, j in zip(start, stop, strict=True)]
 
 
 class PairMemory:

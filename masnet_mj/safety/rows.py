@@ -96,6 +96,15 @@ class PairGeometry(NamedTuple):
         distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
         return cls(first, second, offset, distance, radius_sum, distance - radius_sum)
 
+    @classmethod
+    def of_hulls(
+        cls, positions: np.ndarray, pairs: np.ndarray, hull_radius: np.ndarray
+    ) -> PairGeometry:
+        """Measure robot index pairs (shape (m, 2) int) at ``positions`` (shape (n, 2) [m]),
+        each robot's sphere hull of radius ``hull_radius`` (shape (n,) [m])."""
+        first, second = pairs[:, 0], pairs[:, 1]
+        return cls.measure(positions, first, second, hull_radius[first] + hull_radius[second])
+
     def take(self, index: np.ndarray) -> PairGeometry:
         """The pairs at ``index`` (int, or bool of shape (m,)), measured as before."""
         return PairGeometry(*(array[index] for array in self))
