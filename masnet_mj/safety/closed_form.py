@@ -91,7 +91,6 @@ class SeparableStep:
         self.configuration_gain = tuning.configuration_gain
         self.first, self.second = pairs[:, 0], pairs[:, 1]
         self.radius_sum = radius_sum
-        self.min_distance = tuning.min_distance
         self.dt = tuning.dt
         # Folded constants of solve().
         self.lowest_step = -step_limit
