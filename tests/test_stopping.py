@@ -93,10 +93,17 @@ def test_a_kill_leaves_the_rows_up_to_the_last_flush(tmp_path):
 def test_a_signal_while_the_world_is_built_is_an_interruption(tmp_path):
     out = tmp_path / "out"
     process = _start(out, "--set", "robots.count=300", "--set", "robots.start_box=[[0,0],[1,1]]")
-    time.sleep(1.2)  # past Python's own start-up: loading or building (or just running)
+    # The staging folder is made when the folder is locked, just before the world is built: a
+    # signal from then on is the command's. (Not a fixed sleep: on a loaded machine Python's
+    # own start-up, before any handler exists, can outlast it.)
+    staging = out / STAGING
+    deadline = time.monotonic() + 60
+    while not staging.is_dir() and process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
     process.send_signal(signal.SIGTERM)
     _, err = process.communicate(timeout=60)
-    assert process.returncode == 143 and "Traceback" not in err
+    assert process.returncode == 143 and "Traceback" not in err, err
+    assert not staging.exists()  # dropped (stopped while building) or committed (running)
 
 
 @pytest.mark.parametrize(
