@@ -60,7 +60,7 @@ def time_solves(n_robots: int, duration: float, fast_path: bool) -> dict[str, fl
     sim = Simulation(scenario)
     layer = sim.safety
     assert isinstance(layer, MinkSafety)
-    layer.fast_path = fast_path
+    layer.solver = "auto" if fast_path else "qp"  # the shipped choice, or the QP every tick
     result = sim.run(observers=[record])
     ms = np.array(times)
     return {

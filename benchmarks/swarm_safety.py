@@ -50,7 +50,7 @@ def swarm_layer(n: int, side: float, grouped: bool) -> MinkSafety:
         min_distance=0.005,
         kp=8.0,
         kd=5.0,
-        grouped=grouped,
+        solver="grouped" if grouped else "closed-form",
     )
 
 

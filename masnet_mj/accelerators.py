@@ -32,7 +32,7 @@ PLAIN_DIAGRAM_ABOVE = 50
 #: a KD-tree instead of all n (n - 1) / 2 pairs. Parity: tests/test_metrics.py.
 PAIRWISE_MAX_ROBOTS = 256
 
-#: Safety layer (:func:`~masnet_mj.safety.factory.make_reference_filter`): above this many
+#: Safety layer (:func:`~masnet_mj.safety.solver.choose`): above this many
 #: robots one QP per group of interacting robots instead of mink's whole-scene QP (the
 #: reference). Parity: tests/test_safety_groups.py.
 GROUPED_SAFETY_ABOVE = 50

@@ -35,13 +35,13 @@ def both_ways(
     layer: safety.MinkSafety, p: np.ndarray, targets: np.ndarray, gains: np.ndarray
 ) -> tuple[safety.Reference, safety.Reference, bool]:
     """The reference with the fast path, the QP's, and whether the fast path was taken."""
-    layer.fast_path = True
+    layer.solver = "closed-form"
     before = layer.fast_solves
     fast = layer.filter(p, np.zeros_like(p), targets, gains)
     taken = layer.fast_solves == before + 1
-    layer.fast_path = False
+    layer.solver = "qp"
     qp = layer.filter(p, np.zeros_like(p), targets, gains)
-    layer.fast_path = True
+    layer.solver = "closed-form"
     return fast, qp, taken
 
 
@@ -128,7 +128,7 @@ def test_every_reference_of_a_run_is_the_qps() -> None:
     assert isinstance(layer, safety.MinkSafety)
     check = make_reference_filter(scenario, sim.world)
     assert isinstance(check, safety.MinkSafety)
-    check.fast_path = False
+    check.solver = "qp"
     differences: list[float] = []
 
     def compare(state: Any) -> None:

@@ -89,8 +89,8 @@ def layers(
     if hull_radius is not None:
         world.model.geom_size[world.hull_geom_ids, 0] = hull_radius
         world.model.geom_rbound[world.hull_geom_ids] = hull_radius
-    built = [tuned_layer(world, fast_path=False, grouped=grouped) for grouped in (True, False)]
-    assert built[0].grouped and not built[1].grouped
+    built = [tuned_layer(world, solver=solver) for solver in ("grouped", "qp")]
+    assert [layer.solver_for_tick() for layer in built] == ["grouped", "qp"]
     return built[0], built[1]
 
 
@@ -128,7 +128,7 @@ def test_every_grouped_reference_of_a_run_is_the_whole_scenes(n: int, box: str) 
     sim = Simulation(scenario)
     layer = sim.safety
     assert isinstance(layer, MinkSafety)
-    layer.grouped = True
+    layer.solver = "grouped"
     check = MinkSafety.for_world(
         sim.world,
         control_period=layer.dt,
@@ -136,7 +136,7 @@ def test_every_grouped_reference_of_a_run_is_the_whole_scenes(n: int, box: str) 
         min_distance=layer.tuning.min_distance,
         kp=layer.tuning.kp,
         kd=layer.tuning.kd,
-        fast_path=False,
+        solver="qp",
     )
     differences: list[float] = []
 
@@ -198,9 +198,9 @@ def test_a_scene_without_the_closed_form_is_not_grouped() -> None:
         min_distance=0.005,
         kp=8.0,
         kd=5.0,
-        grouped=True,
+        solver="grouped",
     )
-    assert not layer.grouped
+    assert layer.solver_for_tick() == "qp" and "grouped" not in layer.solvers
     assert layer.scene.built_limits[2] is not None  # the whole-scene QP keeps its rows
 
 
@@ -210,9 +210,9 @@ def test_a_grouped_layer_builds_the_whole_scene_rows_only_when_ungrouped() -> No
     targets = np.array([[0.46, 0.5], [0.40, 0.5], [0.86, 0.84]])
     grouped, whole = layers(p)
     assert grouped.scene.built_limits[2] is None and len(grouped.limits) == 2
-    grouped.grouped = False
+    grouped.solver = "closed-form"
     assert grouped.scene.built_limits[2] is not None and len(grouped.limits) == 3
-    grouped.fast_path = whole.fast_path = True
+    whole.solver = "closed-form"
     a = grouped.filter(p, np.zeros_like(p), targets, np.ones(3))
     b = whole.filter(p, np.zeros_like(p), targets, np.ones(3))
     assert grouped.qp_solves == 1  # the closed form saw the binding row: the QP ran
@@ -235,7 +235,7 @@ def test_a_crowd_remembered_and_grown_first_has_the_same_references_in_fewer_sol
 
     def replay() -> tuple[MinkSafety, list[np.ndarray]]:
         layer = Simulation(scenario).safety
-        assert isinstance(layer, MinkSafety) and layer.grouped
+        assert isinstance(layer, MinkSafety) and layer.solver_for_tick() == "grouped"
         return layer, [layer.filter(p, np.zeros_like(p), t, g).velocities for p, t, g in inputs]
 
     remembering, expected = replay()

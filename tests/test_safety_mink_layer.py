@@ -72,9 +72,9 @@ def test_pair_inside_min_distance_is_made_to_part() -> None:
     # Within the minimum distance mink's own bound is 0 (no closing); ours keeps
     # approach_rate * (gap - min_distance), negative: even robots heading for each other part.
     p = np.array([[0.40, 0.5], [0.443, 0.5]])  # gap 0.003 < min_distance 0.005
-    for fast_path in (True, False):
+    for solver in ("closed-form", "qp"):
         layer = mink_filter(mink_scenario(p.tolist(), min_distance=0.005))
-        layer.fast_path = fast_path
+        layer.solver = solver
         ref = layer.filter(p, np.zeros_like(p), p[::-1].copy(), np.ones(2))
         closing = ref.velocities[0, 0] - ref.velocities[1, 0]
         gap = 0.043 - HULL_DIAMETER
@@ -100,7 +100,7 @@ def test_failed_solve_holds_position(monkeypatch: pytest.MonkeyPatch, error: Exc
         raise error
 
     layer = mink_filter(mink_scenario([[0.3, 0.3], [0.6, 0.6]]))
-    layer.fast_path = False  # the closed form never fails; this is the QP's failure handling
+    layer.solver = "qp"  # the closed form never fails; this is the QP's failure handling
     monkeypatch.setattr(mink, "solve_ik", fail)
     p = np.array([[0.3, 0.3], [0.6, 0.6]])
     ref = layer.filter(p, np.ones_like(p), np.array([[0.9, 0.9], [0.1, 0.1]]), np.ones(2))
@@ -112,7 +112,7 @@ def test_failed_solve_holds_position(monkeypatch: pytest.MonkeyPatch, error: Exc
 
 def test_non_finite_solution_holds_position(monkeypatch: pytest.MonkeyPatch) -> None:
     layer = mink_filter(mink_scenario([[0.3, 0.3], [0.6, 0.6]]))
-    layer.fast_path = False
+    layer.solver = "qp"
     nv = layer.configuration.model.nv
     monkeypatch.setattr(mink, "solve_ik", lambda *a, **k: np.full(nv, np.nan))
     p = np.array([[0.3, 0.3], [0.6, 0.6]])
@@ -129,7 +129,7 @@ def test_failed_solves_are_counted_and_robots_stay_put(monkeypatch: pytest.Monke
     scenario = load_scenario(SCENARIOS / "paper-static-cvt.toml", duration=0.2)
     sim = Simulation(scenario)
     assert isinstance(sim.safety, safety.MinkSafety)
-    sim.safety.fast_path = False
+    sim.safety.solver = "qp"
     result = sim.run()
     summary = result.summary()
     assert summary["safety_failures"] == scenario.n_ticks

@@ -63,8 +63,8 @@ def own_qp_step(
     rows: list[tuple[np.ndarray, float]],
 ) -> np.ndarray:  # fmt: skip
     """Robot i's own 2-dof QP (its task, its box, these rows n . dq <= c), by daqp."""
-    assert split._groups is not None
-    separable = split._groups.separable
+    assert split.grouped_solver is not None
+    separable = split.grouped_solver.separable
     lo, hi = separable.box(p)
     h = separable.weight[i] + safety.DAMPING
     c = -separable.weight[i] * alpha[i] * (targets[i] - p[i] - separable.site_offset[i])
@@ -95,12 +95,12 @@ def test_split_steps_meet_every_pair_row_and_round_one_is_each_robots_own_optimu
         split = layer(p)
         first = split.filter(p, np.zeros_like(p), targets, gains)
         monkeypatch.undo()
-        assert split._split is not None
-        if split._split.squeezed:
+        assert split.split_solver is not None
+        if split.split_solver.squeezed:
             continue  # the joint fallback's robots: checked in their own test
-        assert split._groups is not None
+        assert split.grouped_solver is not None
         alpha = split.approach_fraction(gains)
-        alone, _ = split._groups.separable.steps(p, targets, alpha)
+        alone, _ = split.grouped_solver.separable.steps(p, targets, alpha)
         own: list[list[tuple[np.ndarray, float]]] = [[] for _ in range(n)]
         for a, b, normal, bound in pair_rows(split, p):
             share = 0.5 * (bound + normal @ (alone[a] + alone[b]))
@@ -124,9 +124,9 @@ def test_each_round_lowers_no_robots_cost(monkeypatch: pytest.MonkeyPatch) -> No
         monkeypatch.setattr(split_path, "ROUNDS", rounds)
         split = layer(p)
         steps.append(split.filter(p, np.zeros_like(p), targets, gains).velocities * split.dt)
-        assert split._split is not None and split._split.squeezed == 0
-    assert split._groups is not None
-    separable = split._groups.separable
+        assert split.split_solver is not None and split.split_solver.squeezed == 0
+    assert split.grouped_solver is not None
+    separable = split.grouped_solver.separable
     alpha = split.approach_fraction(gains)
     goal = separable.task_scale * alpha[:, None] * (targets - p - separable.site_offset)
     cost = [np.sum((separable.weight + safety.DAMPING) * (x - goal) ** 2, axis=1) for x in steps]
@@ -269,8 +269,8 @@ def test_a_squeezed_robot_is_solved_jointly_with_its_neighbours() -> None:
     p = np.vstack([p, [[0.8, 0.8]]])  # and one far away, untouched
     split = layer(p)
     ref = split.filter(p, np.zeros_like(p), p.copy(), np.ones(4))
-    assert split._split is not None and split._split.squeezed == 1
-    assert split._split.joint_solves == 1
+    assert split.split_solver is not None and split.split_solver.squeezed == 1
+    assert split.split_solver.joint_solves == 1
     assert not ref.failed
     assert assert_rows_hold(split, p, ref.velocities) >= 2
     assert ref.velocities[0, 0] < 0.0 < ref.velocities[2, 0]  # the outer two part

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from masnet_mj.accelerators import GROUPED_SAFETY_ABOVE
 from masnet_mj.safety.base import PassThrough, ReferenceFilter
 from masnet_mj.safety.mink_layer import MinkSafety
 
@@ -25,9 +24,7 @@ def make_reference_filter(scenario: Scenario, world: World) -> ReferenceFilter:
             min_distance=scenario.safety.min_distance,
             kp=scenario.control.kp,
             kd=scenario.control.kd,
-            # Above a few dozen robots, independent QPs per group of binding pairs beat one
-            # whole-scene QP (docs/swarm.md); below, the whole scene is one small QP.
-            grouped=world.n_robots > GROUPED_SAFETY_ABOVE,
+            # solver="auto": the layer's solver.choose() decides, by scene size.
             coupling=scenario.safety.coupling,
         )
     raise ValueError(f"unknown safety mode {scenario.safety.mode!r}")  # pragma: no cover

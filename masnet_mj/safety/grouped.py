@@ -30,6 +30,7 @@ from masnet_mj.safety.groups import (
     pairs_within,
 )
 from masnet_mj.safety.rows import PairGeometry
+from masnet_mj.safety.solver import SafetyProblem, SafetySolver, Solution
 from masnet_mj.safety.tuning import Tuning
 
 #: Ticks a pair tight, or joining two groups, in a crowd's group stays in the next ticks'
@@ -43,8 +44,8 @@ SEED_TICKS = 25
 NEAR_MARGIN = 1e-3
 
 
-class GroupedSolver:
-    """The grouped QP of every tick.
+class GroupedSolver(SafetySolver):
+    """The grouped QP of every tick (the solver named ``"grouped"``).
 
     Args:
         separable: The closed form, whose arrays (mink's) the group QPs are built from.
@@ -52,9 +53,12 @@ class GroupedSolver:
         tuning: The limits' gains.
     """
 
+    name = "grouped"
+
     def __init__(self, separable: SeparableStep, hull_radius: np.ndarray, tuning: Tuning) -> None:
         self.separable = separable
         self.hull_radius = hull_radius
+        self.tuning = tuning
         self.dt = tuning.dt
         #: The largest centre distance of a pair in range [m].
         self.reach = float(
@@ -77,27 +81,23 @@ class GroupedSolver:
         #: Group QPs solved since construction, and the largest group.
         self.group_solves = self.largest_group = 0
 
-    def solve(
-        self,
-        positions: np.ndarray,
-        targets: np.ndarray,
-        alpha: np.ndarray,
-        removed: np.ndarray,
-        coasting: np.ndarray | None = None,
-        coast: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Velocity per robot, shape (n, 2) [m/s], and which robots' groups failed, shape (n,)
-        bool (see the module docstring).
+    def reset(self) -> None:
+        """A new run: no remembered groups, no last steps."""
+        self.seeds = PairMemory(len(self.hull_radius))
+        self.last_step = np.zeros_like(self.last_step)
 
-        Args:
-            positions: Robot positions p. Shape (n, 2) [m].
-            targets: The tasks' targets. Shape (n, 2) [m].
-            alpha: Task gain per robot. Shape (n,).
-            removed: Robots removed by a fault, which have no rows. Shape (n,) bool.
-            coasting: Robots nobody steers (motors off): obstacles whose step is ``coast``,
-                given, not chosen; None for none. Shape (n,) bool.
-            coast: Their steps this tick (the others' are not read). Shape (n, 2) [m].
-        """
+    def solve(self, problem: SafetyProblem) -> Solution:
+        """See :meth:`SafetySolver.solve`; the robots of a group that failed are held (the
+        module docstring has the loop). ``solved_qp``: at least one group QP ran."""
+        solves = self.group_solves
+        positions, targets, removed, coasting, coast = (
+            problem.positions,
+            problem.targets,
+            problem.removed,
+            problem.coasting,
+            problem.coast,
+        )
+        alpha = self.tuning.approach_fraction(problem.gains)
         separable, n = self.separable, len(positions)
         step, trusted = separable.steps(positions, targets, alpha)
         step, fixed = self.coasting_steps(positions, step, coasting, coast)
@@ -135,7 +135,8 @@ class GroupedSolver:
         tight = pairs[separable.binds(measured, step)]
         self.remember(tight, np.concatenate(merged), labels)
         self.last_step = np.where(held[:, None], 0.0, step)
-        return v, held
+        v[held] = 0.0
+        return Solution(v, held, self.group_solves != solves)
 
     def _starting_groups(
         self, step: np.ndarray, pairs: np.ndarray, measured: PairGeometry

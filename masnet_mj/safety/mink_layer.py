@@ -1,9 +1,11 @@
 """The mink safety layer: one differential-IK step per tick keeps the references collision-free,
 inside the arena and speed-limited.
 
-With :mod:`masnet_mj.safety.closed_form` and :mod:`masnet_mj.safety.ik_problem`, the only
-modules that import mink (the grouped path, :mod:`masnet_mj.safety.grouped` and its QPs,
-:mod:`masnet_mj.safety.group_qp`, do not).
+It builds the scene's problem and its solvers (:mod:`~masnet_mj.safety.solver`), and hands
+each tick to the one :func:`~masnet_mj.safety.solver.choose` picks. With
+:mod:`~masnet_mj.safety.whole_scene`, :mod:`~masnet_mj.safety.closed_form`,
+:mod:`~masnet_mj.safety.ik_problem` and :mod:`~masnet_mj.safety.row_limit`, the only modules
+that import mink (the grouped and split solvers and their QPs do not).
 """
 
 from __future__ import annotations
@@ -19,19 +21,21 @@ import qpsolvers
 
 from masnet_mj.exceptions import MasnetError
 from masnet_mj.naming import robot_prefix
-from masnet_mj.safety.base import Reference, ReferenceFilter, hold
+from masnet_mj.safety.base import Reference, ReferenceFilter
 from masnet_mj.safety.closed_form import SeparableStep
 from masnet_mj.safety.grouped import GroupedSolver
 from masnet_mj.safety.ik_problem import SOLVER, IkProblem
 from masnet_mj.safety.row_limit import HullPairsLimit
+from masnet_mj.safety.solver import SOLVER_CHOICES, SafetyProblem, SafetySolver, choose
 from masnet_mj.safety.split import SplitSolver
 from masnet_mj.safety.tuning import derive_tuning
+from masnet_mj.safety.whole_scene import ClosedFormFirst, WholeSceneQp
 
 if TYPE_CHECKING:
     from masnet_mj.world import World
 
-#: What a failed solve raises: mink's and the solver's errors, and numpy's on a bad problem.
-SOLVE_ERRORS = (mink.MinkError, qpsolvers.QPError, ValueError, np.linalg.LinAlgError)
+#: The solvers that need the whole scene's collision limit.
+WHOLE_SCENE = ("qp", "closed-form")
 
 
 class MinkSafety(ReferenceFilter):
@@ -47,33 +51,15 @@ class MinkSafety(ReferenceFilter):
     gives a velocity v over one control period dt; the reference is r = p + v dt with reference
     velocity v.
 
-    How the QP is solved:
-
-    - Whole scene (``grouped=False``, the reference): one :class:`mink.Configuration` holds the
-      scene and one QP all robots. Where no collision row binds,
-      :class:`~masnet_mj.safety.closed_form.SeparableStep` gives its solution in closed form
-      and the QP is skipped. On any solver failure every robot holds its position.
-    - Grouped (``grouped=True``): every robot first takes its own closed-form step; robots
-      joined by a collision row that this does not meet are merged into groups, and each group
-      is solved apart, with the same tasks and limits, until no row between two groups binds
-      (:mod:`~masnet_mj.safety.groups` says why that is the whole-scene QP's optimum). A group's
-      QP is mink's over a scene of just its robots, built in numpy from the closed form's arrays
-      (which are read from mink's tasks and limits; its rows are :mod:`~masnet_mj.safety.rows`')
-      and handed to daqp directly
-      (:class:`~masnet_mj.safety.group_qp.GroupQp`; sparse above 50 robots). Since any
-      partition is a valid start, a tick starts from groups remembered from the last ticks'
-      tight rows, solved before any row between groups is checked: that keeps groups near the
-      size of the optimum's active components (a packed start would otherwise merge every
-      robot into one group); :mod:`~masnet_mj.safety.grouped` has the loop. Only pairs within
-      reach (a cKDTree query) are looked at, so the cost grows with the robots and the groups,
-      not with their square. A solver failure holds only the robots of the group that failed
-      (its neighbours are then checked against a robot at rest, and join the group, held too,
-      if a row with it binds).
-
-    - Split (``coupling="split"``, any robot count, where the grouped path is): each robot
-      solves its own QP of two dofs with a share of each pair's row, the two shares of a row
-      summing to it (:mod:`~masnet_mj.safety.split`): safe like the joint QP, cost about
-      linear in the robots, but more cautious than its optimum.
+    How the QP is solved: by one of the solvers of :mod:`~masnet_mj.safety.solver`, which
+    :func:`~masnet_mj.safety.solver.choose` picks each tick (``solver="auto"``: the closed form
+    with the whole-scene QP behind it up to 50 robots, the grouped QPs above; the split solver
+    under ``coupling="split"``; the grouped QPs at any size while some robot coasts). The
+    whole-scene QP holds every robot when it fails; the grouped QPs only the robots of the
+    group that failed (its neighbours are then checked against a robot at rest, and join the
+    group, held too, if a row with it binds). The grouped loop is in
+    :mod:`~masnet_mj.safety.grouped`, and why it finds the whole-scene optimum in
+    :mod:`~masnet_mj.safety.groups`.
 
     The limits' gains are derived from the PD law that tracks the reference, so that the layer
     needs no further keys: see :func:`~masnet_mj.safety.tuning.derive_tuning`.
@@ -90,16 +76,17 @@ class MinkSafety(ReferenceFilter):
         kp: PD proportional gain of eq. 8 [1/s^2].
         kd: PD derivative gain of eq. 8 [1/s]; must be positive, since the PD law follows the
             reference velocity through it.
-        fast_path: Try the closed-form step before the whole-scene QP (same result; off only to
-            measure or test the full solve). Ignored when grouped.
-        grouped: Solve per group of interacting robots; a scene the closed form does not apply
-            to (see :meth:`SeparableStep.build`), or whose robots are not copies of
-            models/robot.xml, always takes the whole-scene QP.
-        coupling: ``"joint"`` (the QP's optimum, whole-scene or grouped) or ``"split"``.
+        solver: ``"auto"``, or the solver every tick takes: ``"qp"`` (the reference),
+            ``"closed-form"`` or ``"grouped"`` (the same optimum; see
+            :mod:`~masnet_mj.safety.solver`). A scene whose robots are not copies of
+            models/robot.xml has only ``"qp"``, and a tick with coasting robots takes
+            ``"grouped"``, whatever is asked.
+        coupling: ``"joint"`` (the QP's optimum) or ``"split"`` (the split solver).
 
     Raises:
         MasnetError: If the QP solver is not installed, kd is not positive, or the coupling is
             split on a scene without the closed form.
+        ValueError: If ``solver`` is none of :data:`~masnet_mj.safety.solver.SOLVER_CHOICES`.
     """
 
     def __init__(
@@ -115,8 +102,7 @@ class MinkSafety(ReferenceFilter):
         min_distance: float,
         kp: float,
         kd: float,
-        fast_path: bool = True,
-        grouped: bool = False,
+        solver: str = "auto",
         coupling: str = "joint",
     ) -> None:
         if SOLVER not in qpsolvers.available_solvers:
@@ -124,6 +110,8 @@ class MinkSafety(ReferenceFilter):
                 f"safety.mode = 'mink' needs the QP solver {SOLVER!r}. "
                 f"Available: {', '.join(qpsolvers.available_solvers) or 'none'}"
             )
+        if solver not in SOLVER_CHOICES:
+            raise ValueError(f"unknown safety solver {solver!r}; choose from {SOLVER_CHOICES}")
         #: The limits' gains, derived from the PD law.
         self.tuning = derive_tuning(
             kp=kp, kd=kd, dt=control_period, max_speed=max_speed, min_distance=min_distance
@@ -131,8 +119,8 @@ class MinkSafety(ReferenceFilter):
         self.qpos_adr = np.asarray(qpos_adr)
         self.dof_adr = np.asarray(dof_adr)
         self._model = model
-        #: The whole-scene problem; its collision limit is added when the whole-scene QP may
-        #: run (see :attr:`grouped`).
+        #: The whole-scene problem; its collision limit is added when a whole-scene solver may
+        #: run (see :attr:`solver`).
         self.scene = IkProblem(
             model,
             self.qpos_adr,
@@ -142,53 +130,68 @@ class MinkSafety(ReferenceFilter):
             self.tuning,
             collision=False,
         )
-        #: Whether :meth:`filter` tries the closed form before the whole-scene QP.
-        self.fast_path = fast_path
         self.scene.configuration.update(self.scene.q)
         self._hull_radius = model.geom_size[np.asarray(hull_geoms, dtype=int), 0].copy()
         self._hull_geoms = np.asarray(hull_geoms, dtype=np.intp)
         # Robots removed from the scene by a fault, and those that coast (None: none; drive()).
         self._removed = np.zeros(len(self.qpos_adr), dtype=bool)
         self._coasting: np.ndarray | None = None
-        #: The whole-scene QP's collision rows (built with it; see :attr:`grouped`).
+        #: The whole-scene QP's collision rows (built with it; see :attr:`solver`).
         self.collision = HullPairsLimit(model, self._hull_geoms, self.tuning)
         self.collision.removed = self._removed  # the same array: remove() and reset()
-        if not grouped:
-            self._add_collision_limit()
-        self._build_closed_form()
         #: "joint" (the optimum of mink's QP) or "split" (:mod:`~masnet_mj.safety.split`).
-        self.coupling = _checked_coupling(coupling, self._groups is not None)
-        self._grouped = False
-        self.grouped = grouped or coupling == "split"
-        #: Ticks solved by the closed form alone, and ticks that needed mink's QP (whole scene,
-        #: at least one group, or the split's QPs), since construction.
+        self.coupling = coupling
+        self._requested = solver
+        n = len(self.qpos_adr)
+        first = choose(solver, n_robots=n, coupling=coupling, coasting=False, closed_form=True)
+        if first in WHOLE_SCENE:
+            self._add_collision_limit()
+        self._build_solvers()
+        self.coupling = _checked_coupling(coupling, self._separable is not None)
+        self.solver = solver  # builds the collision limit if the scene turned out to need it
+        #: Ticks solved by the closed form alone, and ticks that needed a QP (whole scene, at
+        #: least one group, or the split's QPs), since construction.
         self.fast_solves = self.qp_solves = 0
 
     @property
-    def grouped(self) -> bool:
-        """Whether :meth:`filter` solves per group (possible only where the closed form is).
+    def solver(self) -> str:
+        """What the layer was asked for: ``"auto"`` or a solver's name (see the constructor).
 
-        Setting it off on a layer built grouped builds the whole-scene QP's collision limit
-        (and the closed form's pairs from it) first.
+        Setting it to a whole-scene solver on a layer built without the whole-scene QP's
+        collision limit builds it (and the closed form's pairs from it) first.
         """
-        return self._grouped
+        return self._requested
 
-    @grouped.setter
-    def grouped(self, value: bool) -> None:
-        self._grouped = value and self._groups is not None
-        if not self._grouped and self.scene.built_limits[2] is None and len(self.qpos_adr) > 1:
+    @solver.setter
+    def solver(self, value: str) -> None:
+        if value not in SOLVER_CHOICES:
+            raise ValueError(f"unknown safety solver {value!r}; choose from {SOLVER_CHOICES}")
+        self._requested = value
+        whole_scene = self.solver_for_tick(coasting=False) in WHOLE_SCENE
+        if whole_scene and self.scene.built_limits[2] is None and len(self.qpos_adr) > 1:
             self._add_collision_limit()
-            self._build_closed_form()
+            self._build_solvers()
             self._drop_pairs()
+
+    def solver_for_tick(self, coasting: bool | None = None) -> str:
+        """The name of the solver the next tick takes (:func:`~masnet_mj.safety.solver.choose`),
+        or would take with or without coasting robots (``coasting``; None: as driven now)."""
+        return choose(
+            self._requested,
+            n_robots=len(self.qpos_adr),
+            coupling=self.coupling,
+            coasting=self._coasting is not None if coasting is None else coasting,
+            closed_form=self._separable is not None,
+        )
 
     def _add_collision_limit(self) -> None:
         """The whole-scene QP's collision limit (for two robots or more)."""
         if len(self.qpos_adr) > 1:
             self.scene.set_collision_limit(self.collision)
 
-    def _build_closed_form(self) -> None:
+    def _build_solvers(self) -> None:
         """The closed form over the scene's tasks and limits (its pairs are the collision
-        limit's, none without it), and the grouped path built from its arrays."""
+        limit's, none without it), and every solver the scene has, by name."""
         self._separable = SeparableStep.build(
             self._model,
             self.scene.configuration.data,
@@ -205,10 +208,13 @@ class MinkSafety(ReferenceFilter):
         self._all_pairs = (
             None if separable is None else (separable.first, separable.second, separable.radius_sum)
         )
-        self._groups = (
-            None if separable is None else GroupedSolver(separable, self._hull_radius, self.tuning)
-        )
-        self._split = None if self._groups is None else SplitSolver(self._groups)
+        #: Every solver the scene has, by name (:mod:`~masnet_mj.safety.solver`).
+        self.solvers: dict[str, SafetySolver] = {"qp": WholeSceneQp(self.scene, self.tuning)}
+        if separable is not None:
+            grouped = GroupedSolver(separable, self._hull_radius, self.tuning)
+            self.solvers["closed-form"] = ClosedFormFirst(self.scene, self.tuning, separable)
+            self.solvers["grouped"] = grouped
+            self.solvers["split"] = SplitSolver(grouped)
 
     @classmethod
     def for_world(
@@ -220,8 +226,7 @@ class MinkSafety(ReferenceFilter):
         min_distance: float,
         kp: float,
         kd: float,
-        fast_path: bool = True,
-        grouped: bool = False,
+        solver: str = "auto",
         coupling: str = "joint",
     ) -> MinkSafety:
         """The layer over a built world's robots (each tracked at its ``center`` site); the
@@ -237,20 +242,33 @@ class MinkSafety(ReferenceFilter):
             min_distance=min_distance,
             kp=kp,
             kd=kd,
-            fast_path=fast_path,
-            grouped=grouped,
+            solver=solver,
             coupling=coupling,
         )
 
     @property
+    def grouped_solver(self) -> GroupedSolver | None:
+        """The grouped solver (None on a scene without the closed form)."""
+        solver = self.solvers.get("grouped")
+        return solver if isinstance(solver, GroupedSolver) else None
+
+    @property
+    def split_solver(self) -> SplitSolver | None:
+        """The split solver (None on a scene without the closed form)."""
+        solver = self.solvers.get("split")
+        return solver if isinstance(solver, SplitSolver) else None
+
+    @property
     def group_solves(self) -> int:
-        """Group QPs solved since construction (or since grouping was set off)."""
-        return 0 if self._groups is None else self._groups.group_solves
+        """Group QPs solved since construction (or since the solvers were rebuilt)."""
+        grouped = self.grouped_solver
+        return 0 if grouped is None else grouped.group_solves
 
     @property
     def largest_group(self) -> int:
         """The largest group solved since then (robots)."""
-        return 0 if self._groups is None else self._groups.largest_group
+        grouped = self.grouped_solver
+        return 0 if grouped is None else grouped.largest_group
 
     @property
     def configuration(self) -> mink.Configuration:
@@ -284,29 +302,30 @@ class MinkSafety(ReferenceFilter):
         return self.tuning.detection_distance
 
     def reset(self) -> None:
-        """Every robot takes part again: no pair's rows are dropped, every robot is driven."""
+        """A new run: no pair's rows are dropped, every robot is driven, and no solver keeps
+        what earlier ticks left."""
         self._removed[:] = False
         self._coasting = None
         self._drop_pairs()
-        if self._split is not None:
-            self._split.reset()
+        for solver in self.solvers.values():
+            solver.reset()
 
     def drive(self, driven: np.ndarray) -> None:
         """See :meth:`ReferenceFilter.drive`. A coasting robot's step is its velocity times the
-        control period, given to the QP as both its bounds (the grouped path, whatever the
+        control period, given to the QP as both its bounds (the grouped solver, whatever the
         robot count; one coasting robot with another has no row, nobody steering them). A
-        scene without the closed form (no grouped path) steers them as driven."""
+        scene without the closed form (no grouped solver) steers them as driven."""
         coasting = ~np.asarray(driven, dtype=bool)
         self._coasting = coasting if coasting.any() else None
 
     def remove(self, robot: int) -> None:
-        """Drop every collision row with robot ``robot``, in the whole-scene QP, the closed
-        form and the groups: a robot removed from the scene is no obstacle to keep clear of."""
+        """Drop every collision row with robot ``robot``, in every solver: a robot removed from
+        the scene is no obstacle to keep clear of."""
         self._removed[robot] = True
         self._drop_pairs()
 
     def _drop_pairs(self) -> None:
-        # (The collision limit reads self._removed itself.)
+        # (The collision limit and the grouped solvers read self._removed themselves.)
         if self._separable is not None and self._all_pairs is not None:
             first, second, radius_sum = self._all_pairs
             kept = ~(self._removed[first] | self._removed[second])
@@ -320,8 +339,8 @@ class MinkSafety(ReferenceFilter):
     def filter(
         self, positions: np.ndarray, velocities: np.ndarray, targets: np.ndarray, gains: np.ndarray
     ) -> Reference:
-        """One IK step; on a solver failure the robots of the failed problem hold their
-        positions this tick (every robot, for the whole-scene QP).
+        """One IK step, by the solver :meth:`solver_for_tick` names; the robots it could not
+        solve for hold their positions this tick (every robot, for the whole-scene QP).
 
         Args:
             positions: Robot positions p. Shape (n, 2) [m].
@@ -332,69 +351,24 @@ class MinkSafety(ReferenceFilter):
             gains: The policy's factor on kp per robot. Shape (n,).
         """
         started = time.perf_counter()
-        # Coasting robots' steps (drive()): given to the group QPs, at any robot count.
-        coasting = self._coasting is not None and self._groups is not None
-        if self.grouped or coasting:
-            coast = velocities * self.dt if coasting else None
-            v, held = self._solve_grouped(positions, targets, self.approach_fraction(gains), coast)
-            v[held] = 0.0
-            return Reference(
-                positions=positions + v * self.dt,
-                velocities=v,
-                failed=bool(held.any()),
-                solve_ms=_ms_since(started),
-            )
-        closest = None
-        if self.fast_path and self._separable is not None:
-            # alpha = approach_fraction(gains), kept while the gains stay the same.
-            fast = self._separable.solve_gains(positions, targets, gains)
-            # Reference.closest: what the closed form measured of these positions, if it did.
-            measured = self._separable.closest
-            closest = None if measured is None else measured[1]
-            if fast is not None:
-                self.fast_solves += 1
-                return Reference(
-                    positions=positions + fast * self.dt,
-                    velocities=fast,
-                    failed=False,
-                    solve_ms=_ms_since(started),
-                    closest=closest,
-                )
-        self.qp_solves += 1
-        try:
-            v = self.scene.solve(positions, targets, self.approach_fraction(gains))
-        except SOLVE_ERRORS:
-            return hold(positions, _ms_since(started))._replace(closest=closest)
-        if not np.all(np.isfinite(v)):
-            return hold(positions, _ms_since(started))._replace(closest=closest)
+        name = self.solver_for_tick()
+        coasting = self._coasting if name not in WHOLE_SCENE else None
+        coast = None if coasting is None else velocities * self.dt
+        solution = self.solvers[name].solve(
+            SafetyProblem(positions, targets, gains, self._removed, coasting, coast)
+        )
+        if solution.solved_qp:
+            self.qp_solves += 1
+        else:
+            self.fast_solves += 1
+        v = solution.velocities
         return Reference(
             positions=positions + v * self.dt,
             velocities=v,
-            failed=False,
+            failed=bool(solution.held.any()),
             solve_ms=_ms_since(started),
-            closest=closest,
+            closest=solution.closest,
         )
-
-    def _solve_grouped(
-        self,
-        positions: np.ndarray,
-        targets: np.ndarray,
-        alpha: np.ndarray,
-        coast: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Velocity per robot, shape (n, 2) [m/s], and which robots' groups failed, shape (n,)
-        bool; see :mod:`~masnet_mj.safety.grouped`. ``coast``: the coasting robots' steps,
-        shape (n, 2) [m], or None."""
-        assert self._groups is not None and self._split is not None
-        solves = (self._groups.group_solves, self._split.rounds)
-        coasting = None if coast is None else self._coasting
-        solver = self._split if self.coupling == "split" else self._groups
-        v, held = solver.solve(positions, targets, alpha, self._removed, coasting, coast)
-        if solves == (self._groups.group_solves, self._split.rounds):
-            self.fast_solves += 1
-        else:
-            self.qp_solves += 1
-        return v, held
 
 
 def _checked_coupling(coupling: str, closed_form: bool) -> str:

@@ -41,6 +41,7 @@ import numpy as np
 from masnet_mj.safety.grouped import GroupedSolver
 from masnet_mj.safety.groups import members_by_group, merge_groups
 from masnet_mj.safety.planar_qp import solve_planar
+from masnet_mj.safety.solver import SafetyProblem, SafetySolver, Solution
 
 #: Rounds of planar solves a tick: the first from the intents' shares, each further one from
 #: what the last round's steps used (:func:`_shares_of_use`), closing half of what a robot held
@@ -60,13 +61,15 @@ class _Rows(NamedTuple):
     intent: np.ndarray
 
 
-class SplitSolver:
-    """The split QPs of every tick.
+class SplitSolver(SafetySolver):
+    """The split QPs of every tick (the solver named ``"split"``).
 
     Args:
         grouped: The grouped path, whose closed form, pairs, coasting steps and group QP this
             reuses.
     """
+
+    name = "split"
 
     def __init__(self, grouped: GroupedSolver) -> None:
         self.grouped = grouped
@@ -83,17 +86,19 @@ class SplitSolver:
         """A new run: no last steps."""
         self.last_step = np.zeros_like(self.last_step)
 
-    def solve(
-        self,
-        positions: np.ndarray,
-        targets: np.ndarray,
-        alpha: np.ndarray,
-        removed: np.ndarray,
-        coasting: np.ndarray | None = None,
-        coast: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Velocity per robot, shape (n, 2) [m/s], and which robots failed (held), shape (n,)
-        bool. The arguments are :meth:`GroupedSolver.solve`'s."""
+    def solve(self, problem: SafetyProblem) -> Solution:
+        """See :meth:`SafetySolver.solve`; a robot whose closed form cannot be trusted is held.
+        ``solved_qp``: a round of planar QPs or a joint QP ran."""
+        grouped = self.grouped
+        solves = (grouped.group_solves, self.rounds)
+        positions, targets, removed, coasting, coast = (
+            problem.positions,
+            problem.targets,
+            problem.removed,
+            problem.coasting,
+            problem.coast,
+        )
+        alpha = grouped.tuning.approach_fraction(problem.gains)
         grouped, separable, n = self.grouped, self.separable, len(positions)
         step, trusted = separable.steps(positions, targets, alpha)
         step, fixed = grouped.coasting_steps(positions, step, coasting, coast)
@@ -120,7 +125,9 @@ class SplitSolver:
         if squeezed.any():
             self._solve_squeezed(squeezed, pairs, positions, targets, alpha, step, fixed, held)
         self.last_step = np.where(held[:, None], 0.0, step)
-        return step / separable.dt, held
+        v = step / separable.dt
+        v[held] = 0.0
+        return Solution(v, held, (grouped.group_solves, self.rounds) != solves)
 
     def _solve_rounds(
         self,
