@@ -75,6 +75,20 @@ def test_a_disk_that_fills_during_the_run(small_disk):
     assert _files(out) == before  # the previous run, whole; no staging folder
 
 
+def test_a_comparison_that_fills_the_disk_shows_what_ran(small_disk):
+    out = small_disk / "o"
+    done = _cli("compare", SCENARIO, SCENARIO, "--duration", "40", "--out", out)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert done.stderr.count("\n") == 1 and "No space left on device" in done.stderr
+    # the first run's row, computed though not saved; the second never ran
+    table = [line for line in done.stdout.splitlines() if line.startswith("paper-static-cvt ")]
+    assert len(table) == 1
+    assert not (out / "paper-static-cvt" / "summary.json").exists()
+    assert not (out / "paper-static-cvt-2").exists() or not any(
+        (out / "paper-static-cvt-2").iterdir()
+    )
+
+
 def test_an_already_full_disk_is_refused_before_the_run(small_disk):
     _fill(small_disk)
     done = _cli("run", SCENARIO, "--duration", "0.2", "--out", small_disk / "o")

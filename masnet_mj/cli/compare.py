@@ -3,11 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from masnet_mj.cli.common import EXIT_OK, add_scenario_options, exit_status, given_overrides, load
+from masnet_mj.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_OK,
+    add_scenario_options,
+    exit_status,
+    given_overrides,
+    load,
+)
+from masnet_mj.exceptions import MasnetError
 from masnet_mj.scenario import resolve_scenario
 
 
@@ -50,36 +59,57 @@ def main(args: argparse.Namespace) -> int:
         for folder in folders:  # every lock before any run: a second writer is refused now
             if folder is not None:
                 folder.open()
-        rows, status = _run_all(scenarios, folders)
+        rows, status, failure = _run_all(scenarios, folders)
     finally:
         for folder in folders:
             if folder is not None:
                 folder.release()
-    print(format_comparison(rows))
+    if rows:  # what ran is shown, also when a folder could not be written
+        print(format_comparison(rows))
+    if failure is not None:
+        print(f"masnet-mj: {failure}", file=sys.stderr)
     return status
 
 
-def _run_all(scenarios: list[Any], folders: list[Any]) -> tuple[list[dict[str, Any]], int]:
-    """Run each scenario into its folder (if any); the summaries, and the status."""
+def _run_all(
+    scenarios: list[Any], folders: list[Any]
+) -> tuple[list[dict[str, Any]], int, str | None]:
+    """Run each scenario into its folder (if any): the summaries, the status, and why a folder
+    could not be written (a full disk, a folder removed under us), or None.
+
+    A run whose folder cannot be written keeps its row (it ran; its folder keeps the previous
+    run) and ends the comparison with exit status 2: the next folders are on the same disk.
+    """
     from masnet_mj import stopping
     from masnet_mj.simulation import Simulation
 
-    rows, status = [], EXIT_OK
+    rows: list[dict[str, Any]] = []
+    status = EXIT_OK
     for scenario, folder in zip(scenarios, folders, strict=True):
         sim = Simulation(scenario)
-        if folder is not None:
-            folder.begin(sim.info)
+        try:
+            if folder is not None:
+                folder.begin(sim.info)
+        except MasnetError as exc:
+            return rows, EXIT_BAD_INPUT, str(exc)
         result = sim.run(
             observers=[folder] if folder else [],
             progress=True,
             spill=folder.spill if folder else None,
         )
+        failure = None
         with stopping.deferred() as held:
-            rows.append(folder.finish(result) if folder is not None else result.summary())
+            try:
+                rows.append(folder.finish(result) if folder is not None else result.summary())
+            except MasnetError as exc:
+                rows.append(result.summary())
+                failure = str(exc)
         status = exit_status(result, held)
+        if failure is not None:
+            return rows, EXIT_BAD_INPUT if status == EXIT_OK else status, failure
         if status != EXIT_OK:
             break
-    return rows, status
+    return rows, status, None
 
 
 def format_comparison(rows: Sequence[dict[str, Any]]) -> str:
