@@ -117,7 +117,6 @@ def test_a_script_that_sweeps_unguarded_gets_a_clear_error(tmp_path: Path):
             "nowhere",
             "--ray-address nowhere: not a Ray address (expected auto, HOST:PORT or ray://HOST:PORT)",
         ),
-        ("auto", "--ray-address auto: cannot start or reach Ray (Could not find any running Ray"),
     ],
 )
 def test_a_ray_cluster_that_cannot_be_reached_is_one_line(tmp_path, capsys, address, message):
@@ -125,4 +124,25 @@ def test_a_ray_cluster_that_cannot_be_reached_is_one_line(tmp_path, capsys, addr
     code = main(_argv(tmp_path / "out", "--backend", "ray", "--ray-address", address))
     err = capsys.readouterr().err
     assert code == 2 and err.startswith(f"masnet-mj: {message}") and err.count("\n") == 1
+    assert not (tmp_path / "out" / "runs").exists()
+
+
+def test_no_ray_cluster_for_auto_is_one_line(tmp_path, capsys, monkeypatch):
+    """--ray-address auto with no cluster to find. Ray's "auto" finds any cluster running on
+    the machine (it greps the process list for a GCS server), so whether a real one is found
+    depends on what else runs (CI tests both ends of the ranges side by side, each starting
+    clusters of its own): Ray's answer is stood in for here."""
+    ray = pytest.importorskip("ray")
+
+    def no_cluster(*args, **kwargs):
+        raise ConnectionError("Could not find any running Ray instance. Please specify one.")
+
+    monkeypatch.setattr(ray, "init", no_cluster)
+    code = main(_argv(tmp_path / "out", "--backend", "ray", "--ray-address", "auto"))
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err == (
+        "masnet-mj: --ray-address auto: cannot start or reach Ray "
+        "(Could not find any running Ray instance. Please specify one.)\n"
+    )
     assert not (tmp_path / "out" / "runs").exists()
