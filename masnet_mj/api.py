@@ -157,6 +157,7 @@ def sweep(
     backend: str = "local",
     ray_address: str | None = None,
     progress: bool = False,
+    replace: bool = False,
 ) -> list[dict[str, Any]]:
     """Run a sweep, as ``masnet-mj sweep`` does, and return its ``runs.csv`` rows.
 
@@ -172,6 +173,8 @@ def sweep(
         backend: ``"local"`` or ``"ray"``.
         ray_address: A Ray cluster's address (default: a local Ray instance).
         progress: Show a progress bar.
+        replace: Replace earlier runs of other settings that ``out`` holds under the
+            sweep's run ids (else :class:`MasnetError`, before anything is written).
 
     Returns:
         One dict per run, keyed by the columns of ``runs.csv`` (None for empty cells).
@@ -184,6 +187,12 @@ def sweep(
         grid = [f"{k}={','.join(_grid_value(v) for v in values)}" for k, values in grid.items()]
     spec = build_spec(scenarios, seeds, grid, _items(overrides), duration, baseline)
     outcome = run_sweep(
-        spec, Path(out), jobs=jobs, backend=backend, ray_address=ray_address, progress=progress
+        spec,
+        Path(out),
+        jobs=jobs,
+        backend=backend,
+        ray_address=ray_address,
+        progress=progress,
+        replace=replace,
     )
     return outcome.rows

@@ -80,12 +80,27 @@ def test_a_resumed_sweep_runs_only_what_is_missing(tmp_path: Path):
     assert len(_table(tmp_path / "runs.csv")) == 4
 
 
-def test_a_changed_scenario_is_run_again(tmp_path: Path):
+def test_earlier_runs_of_other_settings_are_never_replaced_silently(tmp_path: Path, capsys):
     assert _sweep(tmp_path, seeds="0") == 0
+    capsys.readouterr()
     summary = next((tmp_path / "runs").glob("*/summary.json"))
-    before = summary.stat().st_mtime_ns
-    assert _sweep(tmp_path, "--set", "control.kp=3.0", seeds="0") == 0
-    assert summary.stat().st_mtime_ns != before
+    before = {p.name: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    # Another --set (or --duration) under the same run ids: refused before anything is written.
+    assert _sweep(tmp_path, "--set", "control.kp=3.0", seeds="0-1") == 2
+    assert capsys.readouterr().err == (
+        f"masnet-mj: --out {tmp_path}: holds 1 earlier run(s) of other settings under this "
+        "sweep's run ids (runs/paper-static-cvt__base__seed0000: control.kp differs); give "
+        "another --out, or --replace to replace them\n"
+    )
+    assert {p.name: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
+    # --replace replaces it, and says so.
+    assert _sweep(tmp_path, "--set", "control.kp=3.0", "--replace", seeds="0-1") == 0
+    out = capsys.readouterr().out
+    assert "; 1 replaced earlier runs of other settings;" in out
+    assert json.loads(summary.read_text())["provenance"]["overrides"][0] == "--set control.kp=3.0"
+    # The same sweep again reuses both runs and says so.
+    assert _sweep(tmp_path, "--set", "control.kp=3.0", seeds="0-1") == 0
+    assert "sweep: 2 runs (2 complete); 2 reused (complete already);" in capsys.readouterr().out
 
 
 def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path: Path, capsys):
@@ -221,3 +236,4 @@ def test_sighup_to_the_sweeps_process_group_is_a_stop(tmp_path: Path):
     for row in started:
         summary = json.loads((tmp_path / row["folder"] / "summary.json").read_text())
         assert summary["sim_time_s"] > 0
+

@@ -68,7 +68,7 @@ def test_a_disk_that_fills_during_the_run(small_disk):
     out = small_disk / "o"
     assert _cli("run", SCENARIO, "--duration", "0.2", "--out", out).returncode == 0
     before = _files(out)
-    done = _cli("run", SCENARIO, "--duration", "40", "--out", out)
+    done = _cli("run", SCENARIO, "--duration", "40", "--out", out, "--replace")
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert done.stderr == f"masnet-mj: --out {out}: cannot be written (No space left on device)\n"
     assert "paper-static-cvt: ran 40.00 s" in done.stdout and "wrote" not in done.stdout

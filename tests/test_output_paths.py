@@ -125,11 +125,20 @@ def test_a_full_disk_at_the_end_is_one_line_and_the_previous_run_stays(
         raise OSError(28, os.strerror(28))
 
     monkeypatch.setattr(run_folder, "write_atomic", full)
-    code, stdout, err = _run(["run", SCENARIO, "--out", out, "--duration", "0.2"], capsys)
+    command = ["run", SCENARIO, "--out", out, "--duration", "0.2"]
+    code, stdout, err = _run([*command, "--replace"], capsys)
     assert code == 2
     assert "paper-static-cvt: ran 0.20 s" in stdout and "wrote" not in stdout
     assert err == f"masnet-mj: --out {out}: cannot be written (No space left on device)\n"
     # the previous run's files, untouched; nothing of the failed run (no staging folder)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    # Without --replace the run went to a new folder, out-2: nothing is left of it either.
+    code, stdout, err = _run(command, capsys)
+    second = out.with_name("out-2")
+    assert code == 2 and err == (
+        f"masnet-mj: --out {second}: cannot be written (No space left on device)\n"
+    )
+    assert not second.exists()
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 

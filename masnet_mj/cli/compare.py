@@ -18,44 +18,55 @@ def add_parser(sub: Any) -> None:
         "scenarios", nargs="+", help="scenario TOML files, or shipped scenarios' names"
     )
     compare.add_argument("--out", type=Path, help="also write each run's files to OUT/<name>/")
+    compare.add_argument(
+        "--replace",
+        action="store_true",
+        help="replace earlier runs of other scenarios in OUT/<name>/ (default: keep them, and "
+        "write to OUT/<name>-2/, ...)",
+    )
     add_scenario_options(compare)
 
 
 def main(args: argparse.Namespace) -> int:
     """Run the command; returns the exit status."""
-    from masnet_mj.output import (
-        RunFolder,
-        check_distinct,
-        distinct_folders,
-        probe_folder,
-        provenance,
-    )
+    from masnet_mj.output import RunFolder, check_distinct, claim_folder, probe_folder, provenance
 
     # Validate every file before running any, so a typo in the last one costs no run time.
     paths = [resolve_scenario(given) for given in args.scenarios]
     first = load(paths[0], args)
     scenarios = [first] + [load(p, args, seed=first.seed) for p in paths[1:]]
     folders: list[RunFolder | None] = [None] * len(scenarios)
-    if args.out is not None:
-        for path in paths:
-            check_distinct(path, args.out)
-        probe_folder(args.out, "--out")
-        # Two scenarios of one name (or one file given twice) get folders of their own.
-        record = provenance(given_overrides(args))
-        folders = [
-            RunFolder(folder, record)
-            for folder in distinct_folders(args.out, [s.name for s in scenarios])
-        ]
+    kept: list[str] = []
     try:
-        for folder in folders:  # every lock before any run: a second writer is refused now
-            if folder is not None:
-                folder.open()
+        if args.out is not None:
+            for path in paths:
+                check_distinct(path, args.out)
+            probe_folder(args.out, "--out")
+            record = provenance(given_overrides(args))
+            # Every lock before any run: a second writer is refused now. Two scenarios of one
+            # name (or one file given twice) get folders of their own, and an earlier run of
+            # another scenario in OUT/<name> is kept (this one goes to OUT/<name>-2, ...).
+            for i, scenario in enumerate(scenarios):
+                taken = [folder.path for folder in folders[:i] if folder is not None]
+                claim = claim_folder(
+                    args.out / scenario.name,
+                    scenario,
+                    record,
+                    replace=args.replace,
+                    taken=taken,
+                )
+                folders[i] = claim.folder
+                line = claim.kept_line()
+                if line is not None:
+                    kept.append(line)
         rows, status = _run_all(scenarios, folders)
     finally:
         for folder in folders:
             if folder is not None:
                 folder.release()
     print(format_comparison(rows))
+    for line in kept:
+        print(line)
     return status
 
 

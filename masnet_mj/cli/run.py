@@ -26,6 +26,12 @@ def add_parser(sub: Any) -> None:
     run = sub.add_parser("run", help="run one scenario headless")
     run.add_argument("scenario", help="scenario TOML file, or a shipped scenario's name")
     run.add_argument("--out", type=Path, help="output folder (default: out/<scenario name>)")
+    run.add_argument(
+        "--replace",
+        action="store_true",
+        help="replace an earlier run of another scenario in --out (default: keep it, and "
+        "write this run to OUT-2, OUT-3, ...)",
+    )
     add_scenario_options(run)
     video_cli.add_video_options(run.add_argument_group("video"))
     recording = run.add_argument_group("recording (Rerun)")
@@ -55,24 +61,36 @@ def main(args: argparse.Namespace) -> int:
     video_cli.check_video_options(args)
     # Imported after the recording and video options: --render and --video must choose
     # MuJoCo's GL backend before MuJoCo is first imported (by the simulation).
-    from masnet_mj.output import RunFolder, check_distinct, check_rerun, probe_folder, provenance
+    from masnet_mj.output import check_distinct, check_rerun, claim_folder, probe_folder, provenance
     from masnet_mj.simulation import Simulation
 
     check_distinct(Path(scenario.path), out_dir, args.rrd, args.video)
-    check_rerun(scenario, out_dir)
+    if args.replace:  # only a replacement rewrites the folder's scenario.toml
+        check_rerun(scenario, out_dir)
     probe_folder(out_dir, "--out")
-    folder = RunFolder(out_dir, provenance(given_overrides(args)))
-    folder.open()  # the lock: a second writer is refused before any run time is spent
+    # The lock: a second writer is refused before any run time is spent. An earlier run of
+    # another scenario in out_dir is kept, and this run goes to out_dir-2, -3, ...
+    claim = claim_folder(out_dir, scenario, provenance(given_overrides(args)), replace=args.replace)
+    folder = claim.folder
     try:
+        if folder.path != out_dir:
+            check_distinct(Path(scenario.path), folder.path, args.rrd, args.video)
         sim = Simulation(scenario)
         video = video_cli.make_video_writer(args, sim)
         folder.begin(sim.info)
-        return _run(sim, folder, video, args, recording)
+        return _run(sim, folder, video, args, recording, claim.kept_line())
     finally:
         folder.release()  # after a failure or a stop before the run: the old files stay
 
 
-def _run(sim: Any, folder: Any, video: Any, args: argparse.Namespace, recording: bool) -> int:
+def _run(
+    sim: Any,
+    folder: Any,
+    video: Any,
+    args: argparse.Namespace,
+    recording: bool,
+    kept: str | None = None,
+) -> int:
     """Run, then close the recorder and the video and write the folder, signals held."""
     from masnet_mj import stopping
     from masnet_mj.output import ran
@@ -102,7 +120,7 @@ def _run(sim: Any, folder: Any, video: Any, args: argparse.Namespace, recording:
         # Stopped as it started: the folder keeps its previous run.
         print(f"masnet-mj: interrupted before the first tick; {folder.path} kept", file=sys.stderr)
         return exit_status(result, held)
-    return _finish(result, summary, folder, args, failures, held)
+    return _finish(result, summary, folder, args, failures, held, kept)
 
 
 def _finish(
@@ -112,13 +130,14 @@ def _finish(
     args: argparse.Namespace,
     failures: list[str],
     held: list[int],
+    kept: str | None = None,
 ) -> int:
     """Print the run's summary and what went wrong; choose the exit status."""
     _print_summary(summary, folder.path, folder.failure is None, folder.written, folder.kept)
-    if folder.replaced == "another scenario":
-        print(f"  replaced the earlier run in {folder.path}, of another scenario")
-    elif folder.replaced is not None:
-        print(f"  replaced the earlier run in {folder.path}, of the same scenario")
+    if kept is not None:
+        print(f"  {kept}")
+    if folder.replaced is not None:
+        print(f"  replaced the earlier run in {folder.path}, {folder.replaced.describe()}")
     if not failures and args.rrd is not None:
         print(f"  wrote {args.rrd} (open it with: masnet-mj view {args.rrd})")
     if not failures and args.video is not None:

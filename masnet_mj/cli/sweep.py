@@ -47,6 +47,12 @@ def add_parser(sub: Any) -> None:
         "--ray-address", metavar="ADDR", help="a Ray cluster (auto, HOST:PORT); default: local"
     )
     p.add_argument(
+        "--replace",
+        action="store_true",
+        help="replace earlier runs of other settings (another --duration, --set) that DIR "
+        "holds under this sweep's run ids (default: refuse)",
+    )
+    p.add_argument(
         "--baseline",
         metavar="SCENARIO",
         help="also run this scenario and write per-seed ratios to it (paired.csv)",
@@ -72,12 +78,18 @@ def main(args: argparse.Namespace) -> int:
         backend=args.backend,
         ray_address=args.ray_address,
         progress=True,
+        replace=args.replace,
     )
     counts: dict[str, int] = {}
     for row in outcome.rows:
         counts[row["status"]] = counts.get(row["status"], 0) + 1
     tally = ", ".join(f"{n} {status}" for status, n in counts.items())
-    print(f"sweep: {len(outcome.rows)} runs ({tally}); wrote {args.out / 'runs.csv'}")
+    reuse = f"{outcome.reused} reused (complete already)" if outcome.reused else ""
+    if outcome.replaced:
+        reuse += ", " if reuse else ""
+        reuse += f"{len(outcome.replaced)} replaced earlier runs of other settings"
+    reuse = f"; {reuse}" if reuse else ""
+    print(f"sweep: {len(outcome.rows)} runs ({tally}){reuse}; wrote {args.out / 'runs.csv'}")
     for row in outcome.rows:
         if row["status"] in ("failed", "diverged"):
             print(f"masnet-mj: {row['run_id']}: {row['status']}: {row['reason']}", file=sys.stderr)

@@ -3,7 +3,10 @@
 ``DIR/sweep.json`` (the spec and provenance) is written first, then each run into
 ``DIR/runs/<run_id>/``, then ``runs.csv`` and ``aggregate.csv`` (and, with a baseline,
 ``paired.csv`` and ``paired_aggregate.csv``), also after a stop signal, over what ran: a
-second sweep into the same ``DIR`` resumes.
+second sweep into the same ``DIR`` resumes: a run folder holding the task's own run, complete,
+is reused. One holding an earlier run of other settings (another ``--duration``, ``--set`` or
+scenario file under the same run id) is never replaced silently: the sweep is refused before
+anything is written, unless ``replace`` (``--replace``) is given.
 
 Exit status (:attr:`SweepOutcome.exit_status`): 0 if every run completed; 3 if some diverged
 or failed (bad input for a grid point, a world that cannot be built); 128 + the signal if the
@@ -13,6 +16,7 @@ sweep was stopped.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +28,16 @@ from masnet_mj.experiments import backends
 from masnet_mj.experiments.runner import folder_summary, load_task, record, scalars
 from masnet_mj.experiments.spec import SweepSpec, Task, label_scenarios, parse_grid, parse_seeds
 from masnet_mj.experiments.tables import aggregate_rows, paired_rows, runs_rows, write_table
-from masnet_mj.output import Transaction, json_text, probe_folder, provenance, write_atomic, writing
+from masnet_mj.output import (
+    EarlierRun,
+    Transaction,
+    earlier_run,
+    json_text,
+    probe_folder,
+    provenance,
+    write_atomic,
+    writing,
+)
 from masnet_mj.scenario import SECTIONS, Scenario, load_scenario, resolve_scenario
 from masnet_mj.scenario.values import public_fields
 
@@ -40,11 +53,16 @@ class SweepOutcome:
         columns: The columns of ``runs.csv``.
         rows: Its rows, one per run, values as Python objects (None for empty cells).
         signum: The signal that stopped the sweep, or None.
+        reused: How many runs were complete in their folders already, and not run again.
+        replaced: The run ids whose folders held an earlier run of other settings, replaced
+            (``replace``).
     """
 
     columns: list[str]
     rows: list[dict[str, Any]]
     signum: int | None
+    reused: int = 0
+    replaced: tuple[str, ...] = ()
 
     @property
     def exit_status(self) -> int:
@@ -114,11 +132,18 @@ def run_sweep(
     backend: str = "local",
     ray_address: str | None = None,
     progress: bool = False,
+    replace: bool = False,
 ) -> SweepOutcome:
     """Run every task of ``spec`` not yet complete in ``out``, then write the tables.
 
+    Args:
+        replace: Replace the runs of other settings that the tasks' folders hold (else the
+            sweep is refused if there is one).
+
     Raises:
-        MasnetError: ``out`` cannot be written, an unknown backend, Ray missing.
+        MasnetError: ``out`` cannot be written, an unknown backend, Ray missing, or ``out``
+            holds earlier runs of other settings under the tasks' run ids (without
+            ``replace``).
     """
     backends.refuse_in_worker_start_up()
     if backend not in backends.BACKENDS:
@@ -137,13 +162,41 @@ def run_sweep(
     lock = Transaction(out, "--out")
     lock.open(stage=False)
     try:
-        return _sweep(spec, out, jobs, backend, ray_address, progress)
+        tasks = spec.tasks()
+        replaced = _other_runs(tasks, out)  # under the lock: no other sweep changes them
+        if replaced and not replace:
+            run_id, earlier = replaced[0]
+            raise MasnetError(
+                f"--out {out}: holds {len(replaced)} earlier run(s) of other settings under "
+                f"this sweep's run ids (runs/{run_id}: {earlier.what_differs()}); give "
+                "another --out, or --replace to replace them"
+            )
+        outcome = _sweep(spec, tasks, out, jobs, backend, ray_address, progress)
     finally:
         lock.release()
+    return dataclasses.replace(outcome, replaced=tuple(run_id for run_id, _ in replaced))
+
+
+def _other_runs(tasks: list[Task], out: Path) -> list[tuple[str, EarlierRun]]:
+    """The tasks whose folders hold an earlier run of another resolved scenario."""
+    found = []
+    for task in tasks:
+        folder = out / "runs" / task.run_id
+        if not (folder / "summary.json").is_file():
+            continue
+        try:
+            scenario = load_task(task)
+        except MasnetError:  # the task fails as it runs; its folder is not replaced
+            continue
+        earlier = earlier_run(folder, scenario)
+        if earlier is not None and not earlier.same:
+            found.append((task.run_id, earlier))
+    return found
 
 
 def _sweep(
     spec: SweepSpec,
+    tasks: list[Task],
     out: Path,
     jobs: int,
     backend: str,
@@ -153,7 +206,6 @@ def _sweep(
     document = spec.document() | {"backend": backend, "jobs": jobs, "ray_address": ray_address}
     with writing(f"--out {out}"):
         write_atomic(out / "sweep.json", json_text(document | {"provenance": provenance()}))
-    tasks = spec.tasks()
     runs_dir = str((out / "runs").resolve())
     records: dict[str, dict[str, Any]] = {}
     signum = _execute(tasks, runs_dir, jobs, backend, ray_address, records, progress)
@@ -163,7 +215,10 @@ def _sweep(
     columns, rows = runs_rows(spec, tasks, records)
     with stopping.deferred() as held, writing(f"--out {out}"):
         write_tables(out, spec, columns, rows)
-    return SweepOutcome(columns, rows, signum if signum is not None else next(iter(held), None))
+    reused = sum(bool(rec.get("resumed")) for rec in records.values())
+    return SweepOutcome(
+        columns, rows, signum if signum is not None else next(iter(held), None), reused
+    )
 
 
 def _execute(

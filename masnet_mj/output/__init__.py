@@ -1,5 +1,7 @@
 """Writing what runs produce: path checks, strict atomic files, a run's folder."""
 
+from masnet_mj.output.claim import Claim, claim_folder
+from masnet_mj.output.earlier import EarlierRun, earlier_run
 from masnet_mj.output.files import (
     DISK_ERRORS,
     csv_cell,
@@ -13,7 +15,6 @@ from masnet_mj.output.paths import (
     RUN_FILES,
     check_distinct,
     disk_full,
-    distinct_folders,
     inside,
     probe_file,
     probe_folder,
@@ -34,15 +35,18 @@ __all__ = [
     "DISK_ERRORS",
     "RUN_FILES",
     "STAGING",
+    "Claim",
+    "EarlierRun",
     "FolderBusy",
     "RunFolder",
     "Transaction",
     "check_distinct",
     "check_rerun",
+    "claim_folder",
     "csv_cell",
     "csv_header",
     "disk_full",
-    "distinct_folders",
+    "earlier_run",
     "inside",
     "json_text",
     "probe_file",

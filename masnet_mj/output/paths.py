@@ -239,13 +239,3 @@ def inside(path: Path, folder: Path) -> Path:
     if root not in resolved.parents:
         raise OutputError(f"{path}: refusing to write outside {folder}")
     return path
-
-
-def distinct_folders(root: Path, names: list[str]) -> list[Path]:
-    """One folder per name under ``root``; repeated names get ``-2``, ``-3``, ... suffixes."""
-    seen: dict[str, int] = {}
-    folders = []
-    for name in names:
-        seen[name] = seen.get(name, 0) + 1
-        folders.append(root / (name if seen[name] == 1 else f"{name}-{seen[name]}"))
-    return folders

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from masnet_mj.exceptions import OutputError
+from masnet_mj.output.earlier import EarlierRun, earlier_run
 from masnet_mj.output.files import csv_cell, json_text, write_atomic, write_error
 from masnet_mj.output.paths import inside, same_file
 from masnet_mj.output.trajectories import TrajectoryWriter
@@ -109,8 +110,8 @@ class RunFolder:
         #: The files the commit put into the folder, and those it kept (a rerun's scenario).
         self.written: list[str] = []
         self.kept: list[str] = []
-        #: What the commit replaced: None, "same scenario" or "another scenario".
-        self.replaced: str | None = None
+        #: The earlier run the commit replaced, or None.
+        self.replaced: EarlierRun | None = None
         self._trajectories: TrajectoryWriter | None = None
         self._partial: IO[str] | None = None
         self._pending: list[str] = []
@@ -248,7 +249,7 @@ class RunFolder:
         self.transaction.results = tuple(
             name for name in RESULT_FILES if not (kept and name == "scenario.toml")
         )
-        self.replaced = _earlier_run(self.path, result)
+        self.replaced = earlier_run(self.path, result.scenario)
         self.transaction.commit(names)
         self.written = sorted(names, key=RESULT_FILES.index)
         self.kept = ["scenario.toml"] if kept else []
@@ -265,18 +266,6 @@ class RunFolder:
                 self._trajectories.discard()
             self._trajectories = None
         self.transaction.release()
-
-
-def _earlier_run(folder: Path, result: RunResult) -> str | None:
-    """Whether ``folder`` holds an earlier run, of the same resolved scenario or another."""
-    if not (folder / "summary.json").is_file():
-        return None
-    try:
-        stored = tomllib.loads((folder / "scenario.toml").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return "another scenario"
-    same = stored == tomllib.loads(scenario_toml(result.scenario))
-    return "same scenario" if same else "another scenario"
 
 
 def ran(result: RunResult) -> bool:
