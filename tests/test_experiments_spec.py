@@ -122,3 +122,56 @@ def test_seeds_are_bounded_before_any_list_is_built():
         assert str(caught.value) == f"--seeds: {count} seeds; a sweep takes at most {MAX_SEEDS}"
     with pytest.raises(MasnetError, match="seed 3 is given twice"):
         parse_seeds("0-5,3")
+
+
+def _baseline_spec(grid: list[str], baseline: str = "paper-static-cvt") -> SweepSpec:
+    from masnet_mj.experiments import build_spec
+
+    return build_spec(["paper-static-consensus"], "0-2", grid=grid, baseline=baseline)
+
+
+def test_a_grid_key_the_baseline_does_not_read_does_not_multiply_its_runs():
+    spec = _baseline_spec(["policy.encroach_gain=0.5,0.8,1.0", "robots.count=4,6"])
+    assert spec.baseline_ignores == ("policy.encroach_gain",)
+    tasks = spec.tasks()
+    compared = [t for t in tasks if t.scenario == "paper-static-consensus"]
+    base = [t for t in tasks if t.scenario == "paper-static-cvt"]
+    assert len(compared) == 3 * 2 * 3
+    assert len(base) == 2 * 3  # once per robots.count and seed, not per encroach_gain
+    assert [t.point for t in base[::3]] == [(("robots.count", "4"),), (("robots.count", "6"),)]
+    assert all(not any("encroach_gain" in item for item in t.overrides) for t in base)
+    assert base[0].run_id == "paper-static-cvt__robots.count=4__seed0000"
+
+
+def test_a_baseline_of_keys_it_ignores_only_runs_once_per_seed():
+    spec = _baseline_spec(["policy.encroach_gain=0.5,0.8", "policy.graph=ba,complete"])
+    base = [t for t in spec.tasks() if t.scenario == "paper-static-cvt"]
+    assert [t.run_id for t in base] == [f"paper-static-cvt__base__seed000{s}" for s in range(3)]
+
+
+@pytest.mark.parametrize(
+    "grid",
+    [
+        ["robots.count=4,6", "control.kp=6.0,8.0"],
+        # the baseline's policy changes with the grid: every key may matter to it
+        ["policy.algorithm=cvt,consensus", "policy.encroach_gain=0.5,0.8"],
+    ],
+)
+def test_a_grid_whose_every_key_matters_to_the_baseline_runs_it_at_every_point(grid):
+    spec = _baseline_spec(grid)
+    assert spec.baseline_ignores == ()
+    full = SweepSpec(spec.scenarios, spec.seeds, spec.grid, baseline=spec.baseline)
+    assert spec.tasks() == full.tasks()
+    assert len([t for t in spec.tasks() if t.scenario == "paper-static-cvt"]) == 4 * 3
+
+
+def test_a_baseline_that_reads_every_key_ignores_none():
+    # consensus reads every policy key: it is run at every grid point
+    from masnet_mj.experiments import build_spec
+
+    spec = build_spec(
+        ["paper-static-cvt"], "0", grid=["policy.encroach_gain=0.5,0.8"],
+        baseline="paper-static-consensus",
+    )  # fmt: skip
+    assert spec.baseline_ignores == ()
+    assert len([t for t in spec.tasks() if t.scenario == "paper-static-consensus"]) == 2

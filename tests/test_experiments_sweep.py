@@ -237,3 +237,27 @@ def test_sighup_to_the_sweeps_process_group_is_a_stop(tmp_path: Path):
         summary = json.loads((tmp_path / row["folder"] / "summary.json").read_text())
         assert summary["sim_time_s"] > 0
 
+
+def test_the_baseline_runs_once_per_point_of_the_keys_that_affect_it(tmp_path: Path):
+    grid = ["policy.encroach_gain=0.5,0.8", "robots.count=4,6"]
+    spec = build_spec(
+        ["paper-static-consensus"], "0-1", grid=grid, duration=0.2, baseline="paper-static-cvt"
+    )
+    outcome = run_sweep(spec, tmp_path, jobs=2)
+    assert outcome.exit_status == 0
+    folders = sorted(p.name for p in (tmp_path / "runs").iterdir())
+    assert len(folders) == 8 + 4  # 2 x 2 x 2 compared; the baseline 2 x 2, not 8
+    assert sum(name.startswith("paper-static-cvt__") for name in folders) == 4
+    runs = _table(tmp_path / "runs.csv")
+    base = {(r["robots.count"], r["seed"]): r for r in runs if r["scenario"] == "paper-static-cvt"}
+    assert len(base) == 4 and all(r["policy.encroach_gain"] == "" for r in base.values())
+    paired = [r for r in _table(tmp_path / "paired.csv") if r["metric"] == "h2_tail_mean"]
+    assert len(paired) == 8  # every compared run has its baseline
+    for row in paired:
+        assert row["baseline_value"] == base[(row["robots.count"], row["seed"])]["h2_tail_mean"]
+    groups = [
+        (r["scenario"], r["policy.encroach_gain"], r["robots.count"])
+        for r in _table(tmp_path / "aggregate.csv")
+        if r["metric"] == "h2_tail_mean"
+    ]
+    assert ("paper-static-cvt", "", "4") in groups and len(groups) == 4 + 2

@@ -1,5 +1,7 @@
 """The policy registry: names to classes, and the errors for unknown or taken names."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -17,6 +19,8 @@ from masnet_mj.policies import (
     register_policy,
 )
 from masnet_mj.scenario import GasConfig, PolicyConfig, Scenario, load_scenario
+
+SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "paper-static-cvt.toml"
 
 
 def test_shipped_policies_are_registered_in_order():
@@ -91,3 +95,64 @@ def test_a_registered_policy_brings_its_traits_to_the_scenario_checks():
         "Scenario: policy.algorithm: 'test-plumed' integrates the analytic plumes, so it needs "
         "gas.model = 'analytic'"
     )
+
+
+#: A value other than the default for every policy key but the algorithm, in two valid sets
+#: (``encroach = "expected"`` takes no decision period).
+OTHER_POLICY_VALUES = (
+    [
+        "policy.encroach_gain=0.5",
+        "policy.graph='complete'",
+        "policy.ba_edges=1",
+        "policy.graph_seed=7",
+        "policy.settle_tolerance=0.2",
+        "policy.decision_period=0.1",
+        "policy.target_smoothing=0.1",
+        "policy.hold_distance=0.01",
+    ],
+    ["policy.encroach='expected'", "policy.ba_edges=3", "policy.graph_seed=3"],
+)
+
+
+def test_every_policy_key_has_another_value_in_the_test():
+    from masnet_mj.scenario.values import public_fields
+
+    named = {item.split("=")[0] for items in OTHER_POLICY_VALUES for item in items}
+    keys = {f"policy.{f.name}" for f in public_fields(PolicyConfig)}
+    assert named == keys - {"policy.algorithm"}
+
+
+@pytest.mark.parametrize("name", [n for n in policy_names() if policy_class(n).reads is not None])
+def test_a_policy_is_unchanged_by_the_keys_it_says_it_does_not_read(name):
+    """``Policy.reads`` is what a sweep's baseline trusts: the run of a policy must be the same,
+    bit for bit, whatever the values of the policy keys it does not read."""
+    from masnet_mj.simulation import Simulation
+
+    reads = policy_class(name).reads
+    base = ["robots.count=5", f"policy.algorithm='{name}'"]
+
+    def run(extra):
+        scenario = load_scenario(SCENARIO, base + extra, duration=0.4)
+        return Simulation(scenario).run()
+
+    reference = run([])
+    for items in OTHER_POLICY_VALUES:
+        unread = [item for item in items if item.split("=")[0].split(".")[1] not in reads]
+        other = run(unread)
+        for series in ("h1", "h2", "times", "workloads", "mean_centroid_distance"):
+            np.testing.assert_array_equal(getattr(other, series), getattr(reference, series))
+        np.testing.assert_array_equal(other.positions_final, reference.positions_final)
+        for key, column in reference.series.items():
+            np.testing.assert_array_equal(other.series[key], column)
+
+
+def test_a_plug_in_policy_that_does_not_say_reads_every_key():
+    from masnet_mj.scenario.algorithms import algorithm_traits
+
+    class Quiet(Policy):
+        def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
+            return Decision(cvt_targets(observation.partition.centroids))
+
+    register_policy("quiet-test", Quiet)
+    assert algorithm_traits("quiet-test").reads is None
+    assert algorithm_traits("cvt").reads == frozenset()

@@ -4,6 +4,12 @@ A task is one run: a scenario file, the sweep's ``--set`` overrides, one value f
 key (applied as further ``--set`` overrides, after the sweep's), a seed and a duration. Its
 ``run_id`` names its folder, ``<scenario>__<grid slug>__seed<NNNN>``, and no two tasks of a
 sweep share one.
+
+A ``--baseline`` runs once per combination of the grid keys that affect it: a grid key its
+policy does not read (``policy.encroach_gain`` under ``cvt``; :attr:`SweepSpec.baseline_ignores`)
+is not applied to it, so its runs are not repeated for each of that key's values, and every
+compared run at a grid point is paired with the baseline's run at the same values of the
+other keys.
 """
 
 from __future__ import annotations
@@ -190,6 +196,8 @@ class SweepSpec:
         overrides: The ``--set`` items applied to every run.
         duration: Replaces every scenario's duration [s], if given.
         baseline: The label of the baseline scenario, if any.
+        baseline_ignores: The grid keys that do not affect the baseline's runs (see
+            :func:`ignored_keys`): not applied to them.
     """
 
     scenarios: tuple[tuple[str, str], ...]
@@ -198,18 +206,27 @@ class SweepSpec:
     overrides: tuple[str, ...] = ()
     duration: float | None = None
     baseline: str | None = None
+    baseline_ignores: tuple[str, ...] = ()
     grid_keys: tuple[str, ...] = field(init=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "grid_keys", tuple(key for key, _ in self.grid))
 
+    def points(self, label: str) -> list[GridPoint]:
+        """The grid points of the scenario ``label``, in order: every point, or for the
+        baseline each combination of the keys that affect it once (its first appearance)."""
+        points = grid_points([(k, list(v)) for k, v in self.grid])
+        if label != self.baseline or not self.baseline_ignores:
+            return points
+        kept = [tuple((k, v) for k, v in p if k not in self.baseline_ignores) for p in points]
+        return list(dict.fromkeys(kept))
+
     def tasks(self) -> list[Task]:
         """Every run, sorted by (scenario order, grid point order, seed order)."""
-        points = grid_points([(k, list(v)) for k, v in self.grid])
-        slugs = grid_slugs(points)
         tasks = []
         for label, path in self.scenarios:
-            for point, slug in zip(points, slugs, strict=True):
+            points = self.points(label)
+            for point, slug in zip(points, grid_slugs(points), strict=True):
                 grid_set = tuple(f"{k}={v}" for k, v in point)
                 for seed in self.seeds:
                     tasks.append(
@@ -234,7 +251,24 @@ class SweepSpec:
             "overrides": list(self.overrides),
             "duration": self.duration,
             "baseline": self.baseline,
+            "baseline_ignores": list(self.baseline_ignores),
         }
+
+
+def ignored_keys(grid_keys: list[str], reads: frozenset[str] | None) -> tuple[str, ...]:
+    """The grid keys a policy that reads the ``policy`` keys ``reads`` does not read.
+
+    Only ``policy.KEY`` keys can be ignored, and none if ``policy.algorithm`` is itself a grid
+    key (the baseline's policy would then change with the grid) or ``reads`` is None (a policy
+    that does not say which keys it reads reads them all).
+    """
+    if reads is None or "policy.algorithm" in grid_keys:
+        return ()
+    return tuple(
+        key
+        for key in grid_keys
+        if key.startswith("policy.") and key.removeprefix("policy.") not in reads
+    )
 
 
 def label_scenarios(named: list[tuple[str, Path]]) -> list[tuple[str, str]]:

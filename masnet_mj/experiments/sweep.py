@@ -26,7 +26,14 @@ from masnet_mj import stopping
 from masnet_mj.exceptions import MasnetError
 from masnet_mj.experiments import backends
 from masnet_mj.experiments.runner import folder_summary, load_task, record, scalars
-from masnet_mj.experiments.spec import SweepSpec, Task, label_scenarios, parse_grid, parse_seeds
+from masnet_mj.experiments.spec import (
+    SweepSpec,
+    Task,
+    ignored_keys,
+    label_scenarios,
+    parse_grid,
+    parse_seeds,
+)
 from masnet_mj.experiments.tables import aggregate_rows, paired_rows, runs_rows, write_table
 from masnet_mj.output import (
     EarlierRun,
@@ -39,6 +46,7 @@ from masnet_mj.output import (
     writing,
 )
 from masnet_mj.scenario import SECTIONS, Scenario, load_scenario, resolve_scenario
+from masnet_mj.scenario.algorithms import algorithm_traits
 from masnet_mj.scenario.values import public_fields
 
 EXIT_OK = 0
@@ -102,8 +110,12 @@ def build_spec(
         base_index = same[0] if same else len(paths)
         if not same:
             paths.append(base_path)
-    named = [(load_scenario(p, overrides, duration=duration).name, p) for p in paths]
-    labels = label_scenarios(named)
+    loaded = [load_scenario(p, overrides, duration=duration) for p in paths]
+    labels = label_scenarios([(s.name, p) for s, p in zip(loaded, paths, strict=True)])
+    ignores: tuple[str, ...] = ()
+    if base_index is not None:
+        reads = algorithm_traits(loaded[base_index].policy.algorithm).reads
+        ignores = ignored_keys([key for key, _ in grid_items], reads)
     return SweepSpec(
         scenarios=tuple(labels),
         seeds=tuple(seed_list),
@@ -111,6 +123,7 @@ def build_spec(
         overrides=tuple(overrides),
         duration=duration,
         baseline=labels[base_index][0] if base_index is not None else None,
+        baseline_ignores=ignores,
     )
 
 
@@ -272,6 +285,6 @@ def write_tables(
     write_table(out / "runs.csv", columns, rows)
     write_table(out / "aggregate.csv", *aggregate_rows(rows, keys))
     if spec.baseline is not None:
-        paired_columns, paired = paired_rows(rows, keys, spec.baseline)
+        paired_columns, paired = paired_rows(rows, keys, spec.baseline, spec.baseline_ignores)
         write_table(out / "paired.csv", paired_columns, paired)
         write_table(out / "paired_aggregate.csv", *aggregate_rows(paired, keys, "ratio"))

@@ -106,21 +106,27 @@ def aggregate_rows(
 
 
 def paired_rows(
-    rows: list[dict[str, Any]], grid_keys: Sequence[str], baseline: str
+    rows: list[dict[str, Any]],
+    grid_keys: Sequence[str],
+    baseline: str,
+    ignored: Sequence[str] = (),
 ) -> tuple[list[str], list[dict[str, Any]]]:
     """Per seed, each figure of a scenario over the baseline's at the same grid point and seed.
 
     Only pairs where both runs completed; the ratio is empty where the baseline's value is 0.
+    The grid keys ``ignored`` (that do not affect the baseline, and are empty in its rows) do
+    not count: one baseline run pairs with the runs at every value of them.
     """
     columns = ["scenario", *grid_keys, "seed", "metric", "value", "baseline_value", "ratio"]
+    matched = [k for k in grid_keys if k not in ignored]
     by_point = {
-        (*(row[k] for k in grid_keys), row["seed"]): row
+        (*(row[k] for k in matched), row["seed"]): row
         for row in rows
         if row["scenario"] == baseline and row["status"] == "complete"
     }
     out = []
     for row in rows:
-        base = by_point.get((*(row[k] for k in grid_keys), row["seed"]))
+        base = by_point.get((*(row[k] for k in matched), row["seed"]))
         if row["scenario"] == baseline or row["status"] != "complete" or base is None:
             continue
         fixed = fixed_columns(grid_keys)

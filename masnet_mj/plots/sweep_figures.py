@@ -65,8 +65,17 @@ def spans_decades(values: Sequence[float]) -> bool:
 
 
 def group_label(row: dict[str, Any], keys: Sequence[str]) -> str:
-    """``scenario`` and its grid values, e.g. ``paper-static-cvt\\npolicy.encroach_gain=0.5``."""
-    return "\n".join([str(row["scenario"])] + [f"{k}={_text(row[k])}" for k in keys])
+    """``scenario`` and its grid values, e.g. ``paper-static-cvt\\npolicy.encroach_gain=0.5``.
+
+    A key that is empty in the row (a ``--baseline``'s key its policy does not read) is left
+    out: the row stands for every value of it.
+    """
+    shown = [k for k in keys if not _empty(row[k])]
+    return "\n".join([str(row["scenario"])] + [f"{k}={_text(row[k])}" for k in shown])
+
+
+def _empty(value: Any) -> bool:
+    return value is None or (isinstance(value, float) and math.isnan(value))
 
 
 def _text(value: Any) -> str:
@@ -204,7 +213,7 @@ def _against_panel(ax: Any, sweep: SweepData, key: str, others: list[str], metri
     series: dict[str, dict[float, list[float]]] = defaultdict(lambda: defaultdict(list))
     for row in sweep.runs:
         if row.get("status", "complete") == "complete" and isinstance(row.get(metric), float):
-            if isinstance(row[key], float):
+            if isinstance(row[key], float) and not _empty(row[key]):
                 series[group_label(row, others)][row[key]].append(row[metric])
     quartiles = {
         label: (xs, np.array([np.nanpercentile(points[x], [25, 50, 75]) for x in xs]))
@@ -234,7 +243,11 @@ def sweep_figures(sweep: SweepData) -> dict[str, Figure]:
     """Every figure of a sweep, by file stem."""
     figures = distribution_figures(sweep)
     for key in sweep.grid_keys():
-        distinct = {row[key] for row in sweep.runs if isinstance(row.get(key), float)}
+        distinct = {
+            row[key]
+            for row in sweep.runs
+            if isinstance(row.get(key), float) and not _empty(row[key])
+        }
         if len(distinct) > 1:
             figures[f"against_{key}"] = against_key_figure(sweep, key)
     return figures

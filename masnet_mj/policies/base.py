@@ -90,6 +90,11 @@ class Policy(abc.ABC):
         needs_plumes: Whether the policy integrates the analytic plumes of the sources itself
             (it assumes the density known), so that it cannot follow an evolving gas
             (``gas.model = "neutralization"``); the scenario rejects that pairing.
+        reads: The ``policy`` keys the policy reads besides ``algorithm`` (field names:
+            ``"encroach_gain"``, ``"graph"``, ...), or None (the default) for every one. A
+            sweep's ``--baseline`` of this policy runs once for all values of a grid key it
+            does not read (tests/test_policies_registry.py checks each built-in's claim by
+            running it with every other key changed).
         eternal_links: The eternal links between robots, if any. Shape (e, 2) int.
         placeholder: Whether the policy's targets only stand in for a decision made outside
             (a learning environment's action, ``Simulation.step(targets)``): the safety layer
@@ -99,6 +104,7 @@ class Policy(abc.ABC):
     uses_graph: ClassVar[bool] = False
     needs_plumes: ClassVar[bool] = False
     placeholder: ClassVar[bool] = False
+    reads: ClassVar[frozenset[str] | None] = None
 
     def __init__(self, scenario: Scenario) -> None:
         self.eternal_links: np.ndarray = NO_LINKS

@@ -13,6 +13,8 @@ from masnet_mj.policies.targets import Targets, cvt_targets
 class CvtPolicy(Policy):
     """``policy.algorithm = "cvt"``: the target of robot i is p_i* of eq. 7."""
 
+    reads = frozenset()  # no other policy key
+
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
         centroids = observation.partition.centroids
         gains, modes, leaders = _constant_columns(len(centroids))

@@ -22,6 +22,7 @@ class ExactCvtPolicy(Policy):
     """``policy.algorithm = "cvt-exact"``: Lloyd's step on exact, integrated cells."""
 
     needs_plumes = True
+    reads = frozenset()  # no other policy key
 
     def __init__(self, scenario: Scenario) -> None:
         super().__init__(scenario)

@@ -55,6 +55,8 @@ class PowerEquitablePolicy(Policy):
             policy equalises), or None before the first tick.
     """
 
+    reads = frozenset()  # no other policy key
+
     def __init__(self, scenario: Scenario) -> None:
         super().__init__(scenario)
         self.n = scenario.robots.count

@@ -29,10 +29,13 @@ class AlgorithmTraits(NamedTuple):
             ``policy.ba_edges``); the scenario checks those keys only then.
         needs_plumes: It integrates the analytic plumes of the sources itself, so it cannot
             follow an evolving gas; the scenario asks for ``gas.model = "analytic"``.
+        reads: The ``policy`` keys it reads besides ``algorithm`` (``"encroach_gain"``, ...);
+            None: every one. A sweep's baseline runs once for all values of the others.
     """
 
     uses_graph: bool = False
     needs_plumes: bool = False
+    reads: frozenset[str] | None = None
 
 
 #: Registers a name nothing registered yet (with :func:`register_algorithm`), or raises
