@@ -119,6 +119,33 @@ def field_underlay(
 
 #: How much of the floor's pixel the gas underlay replaces.
 FIELD_OPACITY = 0.6
+
+
+def heat_map_underlay(
+    heat_map: np.ndarray, floor: tuple[np.ndarray, np.ndarray], size: int, arena_size: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """A recording's heat map of the gas (its own colours) as the underlay of a frame.
+
+    Args:
+        heat_map: RGB over the arena, row r along y = (r + 0.5) arena_size / rows (row 0 at
+            y ~ 0), column c along x likewise. Shape (rows, columns, 3) uint8.
+        floor: Where each frame pixel's centre is on the floor, and whether that is in the
+            arena (:func:`floor_pixels`).
+        size: Side of the square frame [pixels].
+        arena_size: Side of the arena [m].
+
+    Returns:
+        (colours, opacity) as :func:`field_underlay`'s: each pixel takes the heat map's cell
+        under it.
+    """
+    points, inside = floor
+    rows, columns = heat_map.shape[:2]
+    col = np.clip((points[:, 0] / arena_size * columns).astype(np.intp), 0, columns - 1)
+    row = np.clip((points[:, 1] / arena_size * rows).astype(np.intp), 0, rows - 1)
+    colours = heat_map[row, col].astype(float)
+    return colours.reshape(size, size, 3), (FIELD_OPACITY * inside).reshape(size, size)
+
+
 #: Above this many robots the rings carry no ids (as the configuration figure).
 ID_LIMIT = 30
 #: The legend's words for the ring colours, in the order of :data:`MODE_COLORS`.

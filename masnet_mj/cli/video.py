@@ -162,6 +162,11 @@ def add_parser(sub: Any) -> None:
         metavar="FPS",
         help="frames per simulated second (default: the recording's logging rate)",
     )
+    video.add_argument(
+        "--field",
+        action="store_true",
+        help="draw the gas density under the robots, as the recording's heat map shows it",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -176,21 +181,26 @@ def main(args: argparse.Namespace) -> int:
     versions.check_supported("rerun-sdk", "masnet-mj video")
     check_video_file(args.out, "--out")
     with writing(f"--out {args.out}"):
-        frames = write_video_of_recording(args.rrd, args.out, args.fps)
+        frames = write_video_of_recording(args.rrd, args.out, args.fps, field=args.field)
     print(f"wrote {args.out} ({frames} frames)")
     return 0
 
 
-def write_video_of_recording(rrd: Path, out: Path, fps: float | None) -> int:
+def write_video_of_recording(
+    rrd: Path, out: Path, fps: float | None, *, field: bool = False
+) -> int:
     """Write the camera frames of rrd, overlaid, to out; returns the number of frames.
 
     Args:
         rrd: A recording made with ``--render``.
         out: The video (.mp4 or .gif).
         fps: Frames per simulated second; None: every recorded frame, at the logging rate.
+        field: Draw the gas density under the robots: the recording's heat map
+            (``arena/field``, the viewer's colours: viridis from the threshold s0 to the
+            largest density, grey below s0), the latest one at each frame's time.
 
     Raises:
-        OutputError: If the recording holds no camera frames.
+        OutputError: If the recording holds no camera frames, or (``field``) no heat map.
     """
     import io
 
@@ -208,6 +218,11 @@ def write_video_of_recording(rrd: Path, out: Path, fps: float | None) -> int:
         raise OutputError(f"{rrd}: not a readable recording ({reason})") from None
     if not layers.frames:
         raise OutputError(f"{rrd}: holds no camera frames; record it with --render")
+    if field and not layers.field:
+        raise OutputError(
+            f"{rrd}: holds no gas field (arena/field) to draw with --field; record the run "
+            "with masnet-mj run --rrd"
+        )
     times = np.array([t for t, _ in layers.frames], dtype=np.int64)
     if fps is None:
         # The logging rate, from the spacing of the frames (sim_time is in nanoseconds).
@@ -218,6 +233,8 @@ def write_video_of_recording(rrd: Path, out: Path, fps: float | None) -> int:
     view = arena_view(layers.arena_size or 1.0)  # 1 m, the paper's arena, if not recorded
     # The robots' radius as recorded; 4 cm (a robot's) in a recording without it.
     hull_radius = layers.hull_radius or 0.04
+    arena_size = layers.arena_size or 1.0
+    floors: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # by frame size: computed once
     writer = open_writer(out, fps)
     try:
         for k in keep:
@@ -231,12 +248,29 @@ def write_video_of_recording(rrd: Path, out: Path, fps: float | None) -> int:
             robot_pixels = to_pixels(robots if robots is not None else np.zeros((0, 2)), view, size)
             colors = colors if colors is not None else np.full((len(robot_pixels), 3), 255)
             ring = 1.3 * hull_radius * pixels_per_metre(view, size)
+            heat_map = latest(layers.field, time) if field else None
+            underlay = _underlay(heat_map, view, size, arena_size, floors)
             # sim_time is in nanoseconds.
-            frame = overlay(frame, pixel_cells, robot_pixels, colors, ring, time=time / 1e9)
+            frame = overlay(frame, pixel_cells, robot_pixels, colors, ring, time=time / 1e9,
+                            underlay=underlay)  # fmt: skip
             writer.append_data(frame)
     finally:
         writer.close()
     return len(keep)
+
+
+def _underlay(
+    heat_map: Any, view: Any, size: int, arena_size: float, floors: dict[int, Any]
+) -> Any:
+    """The heat map's underlay of a frame of side ``size``, or None without a heat map; the
+    floor points of each frame size are computed once, in ``floors``."""
+    from masnet_mj.video import floor_pixels, heat_map_underlay
+
+    if heat_map is None:
+        return None
+    if size not in floors:
+        floors[size] = floor_pixels(view, size, arena_size)
+    return heat_map_underlay(heat_map, floors[size], size, arena_size)
 
 
 __all__ = [
