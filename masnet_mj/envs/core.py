@@ -9,6 +9,7 @@ action replaces before anything acts on it.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -17,7 +18,7 @@ import numpy as np
 
 from masnet_mj import graph
 from masnet_mj.envs.observations import ObservationShape, Observer
-from masnet_mj.policies import Decision, Observation, Policy, plain_targets
+from masnet_mj.policies import Decision, Observation, Policy, Targets, plain_targets
 from masnet_mj.scenario import Scenario, load_scenario, resolve_scenario
 from masnet_mj.simulation import Simulation
 from masnet_mj.tick import TickState
@@ -29,7 +30,23 @@ class _Hold(Policy):
     placeholder = True
 
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
-        return Decision(plain_targets(observation.positions))
+        return Decision(_targets(observation.positions.copy()))
+
+
+def _targets(points: np.ndarray) -> Targets:
+    """``plain_targets(points)`` without the copy, its gains, modes and leaders made once per
+    robot count (read-only: a tick's state cannot change another's)."""
+    return Targets(points, *_constant_columns(len(points)))
+
+
+@functools.lru_cache(maxsize=8)
+def _constant_columns(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """plain_targets' gains, modes and leaders for n robots, read-only."""
+    targets = plain_targets(np.zeros((n, 2)))
+    columns = (targets.gains, targets.modes, targets.leaders)
+    for column in columns:
+        column.flags.writeable = False
+    return columns
 
 
 def load(
@@ -122,13 +139,15 @@ class Core:
         self.n = scenario.robots.count
         self.size = scenario.arena_size
         self._build_links()
-        self.observer = Observer(self.sim.sensors, self.size, shape)
         self.state: TickState | None = None
         self._h1_scale = self._h2_scale = 1.0
 
     def _build_links(self) -> None:
         # The MAS-net's eternal links, held for the whole task whatever decides.
         self.eternal = graph.scenario_links(self.sim.scenario)
+        self.observer = Observer(
+            self.sim.sensors, self.size, self.shape, eternal=self.eternal, robots=self.n
+        )
 
     def reset(self, seed: int | None) -> dict[str, np.ndarray]:
         """A new episode (the scenario with master seed ``seed``, or its own); tick 0 seen."""
@@ -136,7 +155,6 @@ class Core:
         state = self.sim.reset(seed)
         if self.sim.scenario.seed != before:  # rebuilt: new sensors, links may follow
             self._build_links()
-            self.observer = Observer(self.sim.sensors, self.size, self.shape)
         self.state = state
         self._h1_scale = state.h1 if state.h1 > 0 else 1.0
         self._h2_scale = state.h2 if state.h2 > 0 else 1.0
@@ -144,18 +162,18 @@ class Core:
 
     def observe(self, state: TickState) -> dict[str, np.ndarray]:
         """Every robot's observation of ``state`` (:mod:`masnet_mj.envs.observations`)."""
-        bordering = self.observer.bordering(state.positions, state.partition.assignment)
-        links = np.concatenate([self.eternal, bordering])
-        return self.observer.observe(
-            state.positions, state.velocities, state.partition.masses, state.readings, links
+        part = state.partition
+        return self.observer.observe_tick(
+            state.positions, state.velocities, part.assignment, part.masses, state.readings
         )
 
     def step(self, targets: np.ndarray) -> StepResult:
         """One control tick with every robot driving to ``targets``, shape (n, 2) [m]."""
         assert self.state is not None
         before = self.state
+        # np.clip makes a new array: the action is not kept.
         positions = np.clip(np.asarray(targets, dtype=float).reshape(self.n, 2), 0.0, self.size)
-        state = self.sim.step(plain_targets(positions))
+        state = self.sim.step(_targets(positions))
         self.state = state
         reward = (before.h1 - state.h1) / self._h1_scale
         if self.h2_weight > 0:
