@@ -1,22 +1,30 @@
-"""Throughput of the learning environments (issue 25): steps per second and where they go.
+"""Throughput of the learning environments (issue 25): the env step against Simulation.step().
 
     python benchmarks/envs.py            # 12 and 100 robots, the vector forms; ~2 minutes
-    python benchmarks/envs.py --quick    # fewer steps
+    python benchmarks/envs.py --quick    # fewer rounds and steps
 
-Prints ONE JSON object on stdout. For each scenario: the env's steps per second with CVT
-targets as the actions (median of ``repeats`` episodes, CPU time of this process), the same
-ticks driven by ``Simulation.step()`` with the scenario's own CVT policy (the ratio
-``env_over_simulation_step`` is the env's cost per tick over the simulation's), and the share
-of an env step in MuJoCo's physics (``World.step``), the safety layer (``filter``) and the
-observation build. ``vector``: gymnasium's SyncVectorEnv and AsyncVectorEnv (2 workers) of
-``paper-static-cvt`` environments, steps per second summed over the copies (wall time: the
-async copies run in other processes).
+Prints ONE JSON object on stdout. ``paper-static-cvt`` (12 robots) and ``swarm-100`` (100) are
+measured side by side in one run: every round runs, for each, one env episode with CVT targets
+as the actions and one episode of the same ticks driven by ``Simulation.step()`` with the
+scenario's own CVT policy, so a drift of the machine hits all four; the figures are the medians
+over the rounds of the CPU time per step of this process. ``env_over_simulation_step`` is the
+median over the rounds of the env's cost per tick over the simulation's.
+
+``parts``: one more episode of each, every stage timed by wrapping it: MuJoCo's physics
+(``World.step``), the safety layer (``filter``), the partition (``PartitionTracker.update``),
+and in the env the observation build, per step [ms] and as a share of the step; the rest of a
+step is the loop's own (sensing, metrics, the series). ``vector``: gymnasium's SyncVectorEnv
+and AsyncVectorEnv (2 workers) of ``paper-static-cvt`` environments, steps per second summed
+over the copies (wall time: the async copies run in other processes). ``machine``: the
+processor, the cores and the load average when the run started and ended.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import platform
 import statistics
 import time
 from collections import defaultdict
@@ -28,6 +36,9 @@ import numpy as np
 from masnet_mj.envs import ENV_ID, CoverageEnv
 from masnet_mj.scenario import load_scenario, resolve_scenario
 from masnet_mj.simulation import Simulation
+
+#: The scenarios side by side and their episode lengths [s] (full run, --quick).
+SCENARIOS = {"paper-static-cvt": (4.0, 2.0), "swarm-100": (2.0, 1.0)}
 
 
 def _timed(spent: dict[str, float], name: str, function: Callable[..., Any]) -> Callable:
@@ -54,6 +65,7 @@ def env_episode(env: CoverageEnv) -> tuple[float, int]:
 
 
 def simulation_episode(sim: Simulation) -> tuple[float, int]:
+    """CPU seconds and steps of one episode of ``Simulation.step()``."""
     sim.reset()
     steps = 0
     started = time.process_time()
@@ -63,32 +75,78 @@ def simulation_episode(sim: Simulation) -> tuple[float, int]:
     return time.process_time() - started, steps
 
 
-def measure(name: str, duration: float, repeats: int) -> dict[str, Any]:
-    env = CoverageEnv(name, duration=duration, overrides=["policy.algorithm=cvt"])
-    scenario = load_scenario(resolve_scenario(name), ["policy.algorithm=cvt"], duration=duration)
-    sim = Simulation(scenario)
-    env_times, sim_times = [], []
-    for _ in range(repeats):  # alternately, so that a drift of the machine hits both
-        seconds, steps = env_episode(env)
-        env_times.append(seconds / steps)
-        seconds, steps = simulation_episode(sim)
-        sim_times.append(seconds / steps)
-    spent: dict[str, float] = defaultdict(float)
-    world, safety, core = env.core.sim.world, env.core.sim.safety, env.core
+def _instrument(sim: Simulation, spent: dict[str, float]) -> None:
+    """Time the loop's stages of ``sim`` into ``spent`` (on its objects: one episode's run)."""
+    world, safety = sim.world, sim.safety
     world.step = _timed(spent, "mujoco", world.step)  # type: ignore[method-assign]
     safety.filter = _timed(spent, "safety", safety.filter)  # type: ignore[method-assign]
-    core.observe = _timed(spent, "observation", core.observe)  # type: ignore[method-assign]
-    total, steps = env_episode(env)
-    env_step, sim_step = statistics.median(env_times), statistics.median(sim_times)
+    start = sim._start
+
+    def start_timed(*args: Any, **kwargs: Any) -> Any:
+        episode = start(*args, **kwargs)
+        tracker = episode.tracker
+        tracker.update = _timed(spent, "partition", tracker.update)  # type: ignore[method-assign]
+        return episode
+
+    sim._start = start_timed  # type: ignore[method-assign]
+
+
+def _parts(spent: dict[str, float], total: float, steps: int) -> dict[str, dict[str, float]]:
     return {
-        "robots": scenario.robots.count,
-        "sensors": len(sim.sensors),
-        "env_steps_per_s": round(1.0 / env_step, 1),
-        "env_step_ms": round(env_step * 1e3, 3),
-        "simulation_step_ms": round(sim_step * 1e3, 3),
-        "env_over_simulation_step": round(env_step / sim_step, 2),
-        "share": {k: round(v / total, 3) for k, v in sorted(spent.items())},
+        name: {"ms": round(seconds / steps * 1e3, 3), "share": round(seconds / total, 3)}
+        for name, seconds in sorted(spent.items())
     }
+
+
+def parts(env: CoverageEnv, sim: Simulation) -> dict[str, Any]:
+    """Per-stage times of one env episode and one simulation episode (wrapped, so slower)."""
+    spent_env: dict[str, float] = defaultdict(float)
+    _instrument(env.core.sim, spent_env)
+    core = env.core
+    core.observe = _timed(spent_env, "observation", core.observe)  # type: ignore[method-assign]
+    total_env, steps_env = env_episode(env)
+    spent_sim: dict[str, float] = defaultdict(float)
+    _instrument(sim, spent_sim)
+    total_sim, steps_sim = simulation_episode(sim)
+    return {
+        "env": _parts(spent_env, total_env, steps_env),
+        "simulation": _parts(spent_sim, total_sim, steps_sim),
+    }
+
+
+def measure(rounds: int, quick: bool) -> dict[str, Any]:
+    """Both scenarios, side by side: medians over alternate rounds, then the parts."""
+    pairs = {}
+    for name, durations in SCENARIOS.items():
+        duration = durations[1] if quick else durations[0]
+        overrides = ["policy.algorithm=cvt"]
+        env = CoverageEnv(name, duration=duration, overrides=overrides)
+        scenario = load_scenario(resolve_scenario(name), overrides, duration=duration)
+        pairs[name] = (env, Simulation(scenario))
+    env_times: dict[str, list[float]] = defaultdict(list)
+    sim_times: dict[str, list[float]] = defaultdict(list)
+    for _ in range(rounds):
+        for name, (env, sim) in pairs.items():
+            seconds, steps = env_episode(env)
+            env_times[name].append(seconds / steps)
+            seconds, steps = simulation_episode(sim)
+            sim_times[name].append(seconds / steps)
+    figures = {}
+    for name, (env, sim) in pairs.items():
+        env_step = statistics.median(env_times[name])
+        sim_step = statistics.median(sim_times[name])
+        ratios = [e / s for e, s in zip(env_times[name], sim_times[name], strict=True)]
+        figures[name] = {
+            "robots": sim.scenario.robots.count,
+            "sensors": len(sim.sensors),
+            "env_steps_per_s": round(1.0 / env_step, 1),
+            "env_step_ms": round(env_step * 1e3, 3),
+            "simulation_step_ms": round(sim_step * 1e3, 3),
+            "env_over_simulation_step": round(statistics.median(ratios), 3),
+            "ratio_range": [round(min(ratios), 3), round(max(ratios), 3)],
+            "parts": parts(env, sim),
+        }
+    return figures
 
 
 def vector(copies: int, steps: int) -> dict[str, float]:
@@ -96,9 +154,7 @@ def vector(copies: int, steps: int) -> dict[str, float]:
 
     out = {}
     for kind in ("sync", "async"):
-        make = gymnasium.make_vec if hasattr(gymnasium, "make_vec") else None
-        assert make is not None
-        envs = make(ENV_ID, num_envs=copies, vectorization_mode=kind, duration=2.0)
+        envs = gymnasium.make_vec(ENV_ID, num_envs=copies, vectorization_mode=kind, duration=2.0)
         envs.reset(seed=0)
         envs.action_space.seed(0)
         started = time.perf_counter()
@@ -109,15 +165,35 @@ def vector(copies: int, steps: int) -> dict[str, float]:
     return out
 
 
+def machine() -> dict[str, Any]:
+    processor = platform.processor()
+    try:
+        with open("/proc/cpuinfo") as cpuinfo:
+            names = [line.split(":", 1)[1].strip() for line in cpuinfo if "model name" in line]
+        processor = names[0] if names else processor
+    except OSError:
+        pass
+    return {
+        "processor": processor,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer steps")
+    parser.add_argument("--quick", action="store_true", help="fewer rounds and steps")
+    parser.add_argument("--no-vector", action="store_true", help="skip the vector forms")
     args = parser.parse_args()
-    repeats = 3 if args.quick else 5
-    figures = {
-        "paper-static-cvt": measure("paper-static-cvt", 4.0, repeats),
-        "swarm-100": measure("swarm-100", 1.0 if args.quick else 2.0, repeats),
-        "vector_paper_static_cvt_2_copies": vector(2, 100 if args.quick else 300),
+    load_before = os.getloadavg()
+    figures: dict[str, Any] = {"machine": machine()}
+    figures.update(measure(3 if args.quick else 7, args.quick))
+    if not args.no_vector:
+        figures["vector_paper_static_cvt_2_copies"] = vector(2, 100 if args.quick else 300)
+    figures["machine"]["load_average"] = {
+        "start": [round(x, 2) for x in load_before],
+        "end": [round(x, 2) for x in os.getloadavg()],
     }
     print(json.dumps(figures, indent=2))
 

@@ -34,6 +34,12 @@ CASES = {
     ),
     "12 robots, faults, a radius": ("paper-static-cvt", [FAULTS], {"comm_radius": 0.3}),
     "100 robots, grid": ("swarm-100", [], {"neighbours": 8}),
+    "100 robots, random sensors, a radius": (
+        "swarm-100",
+        ["sensors.layout=random", "sensors.count=20000"],
+        {"neighbours": 3, "comm_radius": 0.25},
+    ),
+    "12 robots, no neighbour slots": ("paper-static-cvt", [], {"neighbours": 0}),
 }
 
 
@@ -77,3 +83,37 @@ def test_observations_equal_the_plain_build_at_every_step(case):
         observation, *_ = env.step(targets)
         assert_observation_is_the_plain_one(env, observation)
         centroids = not centroids
+
+
+@pytest.mark.parametrize("name", ["paper-static-cvt", "swarm-100"])
+def test_observing_a_tick_equals_observing_its_listed_links(name):
+    # observe_tick builds the links' matrix from the border sensors; observe() is handed the
+    # pairs (examples/learned_cvt.py does so): the same observation.
+    env = CoverageEnv(name, duration=0.2)
+    env.reset(seed=1)
+    for _ in range(3):
+        observation, *_ = env.step(env.core.state.partition.centroids)
+    core, state = env.core, env.core.state
+    links = np.concatenate(
+        [core.eternal, core.observer.bordering(state.positions, state.partition.assignment)]
+    )
+    listed = core.observer.observe(
+        state.positions, state.velocities, state.partition.masses, state.readings, links
+    )
+    for component in COMPONENTS:
+        np.testing.assert_array_equal(observation[component], listed[component])
+
+
+def test_an_observer_refuses_links_beyond_its_robots_and_other_robot_counts():
+    from masnet_mj.envs.observations import ObservationShape, Observer
+    from masnet_mj.placement import grid_sensors
+
+    sensors = grid_sensors(10, 10, size=1.0)
+    with pytest.raises(ValueError, match=r"^eternal links name robot 3, but robots = 3$"):
+        Observer(sensors, 1.0, ObservationShape(), eternal=np.array([[0, 3]]), robots=3)
+    observer = Observer(sensors, 1.0, ObservationShape(), eternal=np.array([[0, 2]]), robots=3)
+    message = r"^observe_tick: 2 robots, but the observer was built for 3$"
+    with pytest.raises(ValueError, match=message):
+        observer.observe_tick(
+            np.zeros((2, 2)), np.zeros((2, 2)), np.zeros(100, int), np.zeros(2), np.zeros(100)
+        )

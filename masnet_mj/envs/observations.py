@@ -153,17 +153,28 @@ class Observer:
         """
         if self._grid is None:
             return delaunay_edges(positions)
-        a, b = self._border_sensors(assignment)
+        a, b = self._border_sensors(assignment, len(positions))
         n = max(len(positions), 1)
         a, b = assignment[a], assignment[b]
         keys = np.unique(np.minimum(a, b) * n + np.maximum(a, b))
         return np.stack([keys // n, keys % n], axis=1)
 
-    def _border_sensors(self, assignment: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _border_sensors(self, assignment: np.ndarray, robots: int) -> tuple[np.ndarray, np.ndarray]:
         """The grid's pairs of sensors side by side (or one above the other) in two cells, as
-        two index arrays of the same length (the row-major sensors of :class:`SensorGrid`)."""
+        two index arrays of the same length (the row-major sensors of :class:`SensorGrid`).
+
+        Args:
+            assignment: Each sensor's robot, in [0, robots). Shape (m,) int.
+            robots: The number of robots, n.
+        """
         assert self._grid is not None
         nx = len(self._grid.xs)
+        # The one pass over every sensor: on the narrowest integers that hold the robots'
+        # indices, the comparisons read an eighth of the memory (one cast reads it all once).
+        if robots <= np.iinfo(np.int8).max + 1:
+            assignment = assignment.astype(np.int8)
+        elif robots <= np.iinfo(np.int16).max + 1:
+            assignment = assignment.astype(np.int16)
         # On the flat, row-major array, contiguous passes: a sensor and the next one, except
         # at a row's end (the next is the following row's first); a sensor and the one above.
         across = assignment[:-1] != assignment[1:]
@@ -297,7 +308,7 @@ class Observer:
         if self._grid is None:
             links = np.concatenate([self._eternal, self.bordering(positions, assignment)])
             return self.observe(positions, velocities, workloads, readings, links)
-        a, b = self._border_sensors(assignment)
+        a, b = self._border_sensors(assignment, n)
         cell_a, cell_b = assignment[a], assignment[b]  # two different robots, in either order
         linked = self._eternal_matrix.copy()
         linked[cell_a, cell_b] = linked[cell_b, cell_a] = True
@@ -348,10 +359,13 @@ def delaunay_edges(positions: np.ndarray) -> np.ndarray:
 
 def _nearest_index(coordinates: np.ndarray, values: np.ndarray) -> np.ndarray:
     """Index of the nearest of increasing ``coordinates`` to each value (the lower on a tie)."""
-    above = np.clip(np.searchsorted(coordinates, values), 1, len(coordinates) - 1)
-    below = above - 1
-    nearer_below = values - coordinates[below] <= coordinates[above] - values
-    return np.where(nearer_below, below, above)
+    # Integer bounds in place (np.clip's wrapper costs more than the work at these sizes).
+    above = np.searchsorted(coordinates, values)
+    np.minimum(above, len(coordinates) - 1, out=above)
+    np.maximum(above, 1, out=above)
+    nearer_below = values - coordinates[above - 1] <= coordinates[above] - values
+    above -= nearer_below  # the one below where it is nearer
+    return above
 
 
 __all__ = ["COMPONENTS", "ObservationShape", "Observer"]
