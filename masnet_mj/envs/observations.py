@@ -171,9 +171,9 @@ class Observer:
         nx = len(self._grid.xs)
         # The one pass over every sensor: on the narrowest integers that hold the robots'
         # indices, the comparisons read an eighth of the memory (one cast reads it all once).
-        if robots <= np.iinfo(np.int8).max + 1:
+        if robots <= 128:  # indices up to np.int8's largest (np.iinfo costs a call)
             assignment = assignment.astype(np.int8)
-        elif robots <= np.iinfo(np.int16).max + 1:
+        elif robots <= 32768:
             assignment = assignment.astype(np.int16)
         # On the flat, row-major array, contiguous passes: a sensor and the next one, except
         # at a row's end (the next is the following row's first); a sensor and the one above.
