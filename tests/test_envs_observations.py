@@ -117,3 +117,30 @@ def test_an_observer_refuses_links_beyond_its_robots_and_other_robot_counts():
         observer.observe_tick(
             np.zeros((2, 2)), np.zeros((2, 2)), np.zeros(100, int), np.zeros(2), np.zeros(100)
         )
+
+
+@pytest.mark.parametrize("robots", [3, 12, 100])
+@pytest.mark.parametrize("radius", [float("inf"), 0.3])
+def test_a_diverged_robot_is_nobodys_neighbour_and_sees_an_empty_map(robots, radius):
+    from masnet_mj.envs.observations import ObservationShape, Observer
+    from masnet_mj.placement import grid_sensors
+
+    rng = np.random.default_rng(robots)
+    sensors = grid_sensors(60, 60, size=1.0)
+    positions = rng.uniform(0, 1, (robots, 2))
+    # Each sensor's nearest robot, then robot 1 diverges (a NaN position, as a run can end).
+    gaps = np.linalg.norm(sensors[:, None, :] - positions[None, :, :], axis=2)
+    assignment = np.argmin(gaps, axis=1)
+    positions[1] = np.nan
+    eternal = np.array([[0, 1], [1, 2], [0, 2]])
+    shape = ObservationShape(neighbours=4, map_cells=6, map_side=0.4, comm_radius=radius)
+    observer = Observer(sensors, 1.0, shape, eternal=eternal, robots=robots)
+    workloads, readings = rng.uniform(0, 1, robots), rng.uniform(0, 1, len(sensors))
+    velocities = rng.normal(size=(robots, 2))
+    fast = observer.observe_tick(positions, velocities, assignment, workloads, readings)
+    plain = plain_observation(
+        sensors, 1.0, shape, eternal, positions, velocities, assignment, workloads, readings
+    )
+    for name in COMPONENTS:
+        np.testing.assert_array_equal(fast[name], plain[name], err_msg=name)
+    assert not fast["local_map"][1].any() and not fast["neighbour_mask"][1].any()

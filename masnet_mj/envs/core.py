@@ -138,12 +138,13 @@ class Core:
         self.sim = Simulation(scenario, policy=_Hold(scenario))
         self.n = scenario.robots.count
         self.size = scenario.arena_size
-        self._build_links()
+        self._build_observer()
         self.state: TickState | None = None
         self._h1_scale = self._h2_scale = 1.0
 
-    def _build_links(self) -> None:
-        # The MAS-net's eternal links, held for the whole task whatever decides.
+    def _build_observer(self) -> None:
+        # The MAS-net's eternal links, held for the whole task whatever decides, and the
+        # observer that holds them (and their matrix) for the episodes on these sensors.
         self.eternal = graph.scenario_links(self.sim.scenario)
         self.observer = Observer(
             self.sim.sensors, self.size, self.shape, eternal=self.eternal, robots=self.n
@@ -154,7 +155,7 @@ class Core:
         before = self.sim.scenario.seed
         state = self.sim.reset(seed)
         if self.sim.scenario.seed != before:  # rebuilt: new sensors, links may follow
-            self._build_links()
+            self._build_observer()
         self.state = state
         self._h1_scale = state.h1 if state.h1 > 0 else 1.0
         self._h2_scale = state.h2 if state.h2 > 0 else 1.0

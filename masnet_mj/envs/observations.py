@@ -31,6 +31,7 @@ robot reads what its nearby sensors report, nothing of the density's formula.
 
 from __future__ import annotations
 
+import functools
 from typing import NamedTuple
 
 import numpy as np
@@ -219,10 +220,14 @@ class Observer:
         n, k = len(positions), self.shape.neighbours
         offsets = positions[None, :, :] - positions[:, None, :]  # [i, j]: p_j - p_i
         distance = np.sqrt(np.einsum("ijk,ijk->ij", offsets, offsets))
-        distance = np.where(linked & (distance <= self.shape.comm_radius), distance, np.inf)
+        if self.shape.comm_radius < np.inf:
+            linked = linked & (distance <= self.shape.comm_radius)
+        # Without a radius a NaN distance (a diverged robot) is kept: sorted after every inf,
+        # and not heard, as a NaN beyond a radius is not.
+        distance = np.where(linked, distance, np.inf)
         # A stable sort: equal distances keep the lower index first, as the sparse path.
         order = np.argsort(distance, axis=1, kind="stable")[:, :k]
-        rows = np.arange(n)[:, None]
+        rows = _rows(n)
         heard = distance[rows, order] < np.inf
         slots = np.where(heard, order, -1)
         relative = np.where(heard[:, :, None], offsets[rows, order], 0.0)
@@ -335,6 +340,14 @@ class Observer:
             "neighbour_workloads": np.where(mask, workloads[slots], 0.0).astype(np.float32),
             "local_map": self.local_maps(positions, readings).astype(np.float32),
         }
+
+
+@functools.lru_cache(maxsize=8)
+def _rows(n: int) -> np.ndarray:
+    """Each robot's row index as a column, read-only. Shape (n, 1) int."""
+    rows = np.arange(n)[:, None]
+    rows.flags.writeable = False
+    return rows
 
 
 def _link_matrix(n: int, links: np.ndarray) -> np.ndarray:
