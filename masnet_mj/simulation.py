@@ -32,6 +32,7 @@ from masnet_mj.exceptions import SimulationError
 from masnet_mj.faults import FaultSchedule, partition_working, remove_from_collisions
 from masnet_mj.fields import FieldModel, JobMeter, make_field_model
 from masnet_mj.layout import sensor_positions, start_positions
+from masnet_mj.network import NetworkModel
 from masnet_mj.partition import Partition, PartitionTracker
 from masnet_mj.partitions_meter import PartitionsMeter
 from masnet_mj.policies import Observation, Policy, Targets, make_policy
@@ -71,6 +72,8 @@ class _Episode:
     observers: tuple[Observer, ...]
     #: The stop signals' request while :meth:`Simulation.run` listens for them, else None.
     stop: StopRequest | None
+    #: What reaches each robot (a ``[network]`` that is not perfect), else None: the truth.
+    network: NetworkModel | None = None
     end: RunEnd = field(default_factory=RunEnd)
     #: MuJoCo's messages of this run (:mod:`masnet_mj.mujoco_messages`).
     messages: list[str] = field(default_factory=list)
@@ -356,6 +359,20 @@ class Simulation:
             meters=self._meters(faults),
             observers=observers,
             stop=self._stop,
+            network=self._network(),
+        )
+
+    def _network(self) -> NetworkModel | None:
+        """This run's network, fresh; None for a perfect one, which leaves the loop as it is
+        without a ``[network]`` section (bit for bit)."""
+        if self.scenario.network.perfect:
+            return None
+        return NetworkModel(
+            self.scenario,
+            self.sensors,
+            self.cell_area,
+            self.policy.eternal_links,
+            messages=self.policy.uses_graph,
         )
 
     def _sources_static(self) -> bool:
@@ -372,8 +389,17 @@ class Simulation:
         observation = Observation(
             positions, velocities, part, sources, readings, links_up, ridges=episode.ridges
         )
+        network = episode.network
+        if network is not None:
+            # The policy decides from what reached each robot; the metrics stay on the truth.
+            believed, knowledge = network.observe(
+                tick, positions, part, readings, links_up, episode.ridges
+            )
+            observation = observation._replace(partition=believed, knowledge=knowledge)
         decision = self.policy.decide(observation, episode.policy_rng)
         extra = self.field_model.extra()
+        if network is not None:
+            extra.update(network.extra(part.masses))
         if decision.served is not None:
             # The paper's H1, H2 (eq. 2, 5) are on the Voronoi cells: kept beside the served
             # cells' (docs/metrics.md), as columns of the run's rows.
@@ -518,6 +544,8 @@ class Simulation:
         extra = self.field_model.summary()
         for meter in episode.meters:
             extra.update(meter.summary())
+        if episode.network is not None:
+            extra["network"] = episode.network.summary()
         return RunResult(
             scenario=self.scenario,
             times=series.column("time"),

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-ROBOTS, SENSORS, NOISE, SOURCES, POLICY, FAULTS = range(6)
+# READINGS and LINKS: the network's losses (``network.seed``), one stream per channel.
+ROBOTS, SENSORS, NOISE, SOURCES, POLICY, FAULTS, READINGS, LINKS = range(8)
 
 
 def stream(seed: int, concern: int) -> np.random.Generator:

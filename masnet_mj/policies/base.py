@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
+from masnet_mj.network import Knowledge
 from masnet_mj.partition import Partition
 from masnet_mj.policies.targets import Targets
 from masnet_mj.voronoi_ridges import RidgeMemo
@@ -43,6 +44,11 @@ class Observation(NamedTuple):
         ridges: The run's memo of the robots' Voronoi ridges
             (:class:`~masnet_mj.voronoi_ridges.RidgeMemo`), shared by everything that reads
             them this tick; None: compute.
+        knowledge: What has reached each robot from the others over a ``[network]``
+            (:class:`~masnet_mj.network.Knowledge`: believed positions and workloads, the
+            links heard), or None: every robot knows the truth. With a network, ``partition``
+            holds each robot's *believed* workload and centroid (from the readings that
+            reached it) and ``positions`` the measured ones, each robot's own.
     """
 
     positions: np.ndarray
@@ -52,6 +58,7 @@ class Observation(NamedTuple):
     readings: np.ndarray | None = None
     links_up: np.ndarray | None = None
     ridges: RidgeMemo | None = None
+    knowledge: Knowledge | None = None
 
 
 class Decision(NamedTuple):
@@ -91,6 +98,9 @@ class Policy(abc.ABC):
             (it assumes the density known), so that it cannot follow an evolving gas
             (``gas.model = "neutralization"``); the scenario rejects that pairing.
         eternal_links: The eternal links between robots, if any. Shape (e, 2) int.
+        reads_network: Whether the policy decides from what reached each robot (the
+            observation's believed partition and ``knowledge``), so that it may run over a
+            ``[network]`` that loses, delays or limits anything (the scenario checks).
         placeholder: Whether the policy's targets only stand in for a decision made outside
             (a learning environment's action, ``Simulation.step(targets)``): the safety layer
             then shapes only that decision, and a tick acted on without one holds still.
@@ -99,6 +109,7 @@ class Policy(abc.ABC):
     uses_graph: ClassVar[bool] = False
     needs_plumes: ClassVar[bool] = False
     placeholder: ClassVar[bool] = False
+    reads_network: ClassVar[bool] = False
 
     def __init__(self, scenario: Scenario) -> None:
         self.eternal_links: np.ndarray = NO_LINKS

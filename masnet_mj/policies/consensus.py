@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from masnet_mj import graph
+from masnet_mj.network import Knowledge
 from masnet_mj.policies.base import Decision, Observation, Policy
 from masnet_mj.policies.hold import TargetHold
 from masnet_mj.policies.smoothing import TargetSmoother
@@ -41,6 +42,7 @@ class ConsensusPolicy(Policy):
     """``policy.algorithm = "consensus"``: Algorithm 2 over eternal and temporary links."""
 
     uses_graph = True
+    reads_network = True
 
     def __init__(self, scenario: Scenario) -> None:
         super().__init__(scenario)
@@ -70,13 +72,19 @@ class ConsensusPolicy(Policy):
         # One diagram for the links and, built only if an observer reads them, the cells; its
         # ridges are the tracker's of this tick when the run's memo is passed on.
         diagram = VoronoiDiagram(positions, self.arena_size, memo=observation.ridges)
-        temporary_links = diagram.neighbours
+        known = observation.knowledge
+        # Over a network the links are those that carried news (within range, up, heard);
+        # without one, every Voronoi neighbour and eternal link, as the paper has them.
+        temporary_links = diagram.neighbours if known is None else known.temporary_links
         centroids = observation.partition.centroids
         tick, self._tick = self._tick, self._tick + 1
         if self._last is None or tick % self.ticks_per_decision == 0:
-            adjacency = graph.adjacency(self.n, self.eternal_links, temporary_links)
-            if observation.links_up is not None:  # links that failed this tick carry nothing
-                adjacency &= observation.links_up
+            if known is None:
+                adjacency = graph.adjacency(self.n, self.eternal_links, temporary_links)
+                if observation.links_up is not None:  # links that failed carry nothing
+                    adjacency &= observation.links_up
+            else:
+                adjacency = known.adjacency  # the links up already, and only those heard
             targets = consensus_targets(
                 positions,
                 centroids,
@@ -86,20 +94,33 @@ class ConsensusPolicy(Policy):
                 self.encroach_gain,
                 self.settle_tolerance,
                 self.rule,
+                known,
             )
             self._last = targets
         else:
             rng.uniform(size=self.n)  # the tick's draws, unused: the stream stays the same
-            targets = _keep_choice(self._last, positions, centroids)
+            targets = _keep_choice(self._last, positions, centroids, known)
         targets = self.hold.hold(self.smoother.smooth(targets), positions)
         return Decision(targets, temporary_links=temporary_links, cells=diagram.lazy_cells())
 
 
-def _keep_choice(last: Targets, robots: np.ndarray, centroids: np.ndarray) -> Targets:
-    """The last decision's modes and leaders, aimed at where the targets are now."""
+def _keep_choice(
+    last: Targets, robots: np.ndarray, centroids: np.ndarray, known: Knowledge | None = None
+) -> Targets:
+    """The last decision's modes and leaders, aimed at where the targets are now (believed
+    to be, over a network)."""
     encroach = last.modes == MODE_ENCROACH
-    positions = np.where(encroach[:, None], robots[last.leaders], centroids)
+    positions = np.where(
+        encroach[:, None], _leader_positions(robots, last.leaders, known), centroids
+    )
     return last._replace(positions=positions)
+
+
+def _leader_positions(
+    robots: np.ndarray, leaders: np.ndarray, known: Knowledge | None
+) -> np.ndarray:
+    """p_m per robot: its leader's true position, or the one it last heard of. Shape (n, 2)."""
+    return robots[leaders] if known is None else known.leader_positions(leaders)
 
 
 def encroach_threshold(
@@ -135,6 +156,7 @@ def consensus_targets(
     encroach_gain: float,
     settle_tolerance: float = 0.0,
     rule: str = "random",
+    known: Knowledge | None = None,
 ) -> Targets:
     """Algorithm 2: with probability rho_0, drive gently toward the busiest neighbour.
 
@@ -149,17 +171,27 @@ def consensus_targets(
         settle_tolerance: See :func:`encroach_threshold`.
         rule: ``"random"``, the paper's rule: encroach when rho^i <= rho_0. ``"expected"``: the
             force that rule gives on average, every tick (:func:`expected_targets`).
+        known: Over a network, what each robot holds of the others: robot i compares its own
+            believed M_i (``masses``) with the workloads it last heard from its neighbours and
+            drives toward where it last heard its leader was. None: the truth.
     """
     n = len(robots)
     # Busiest neighbour: argmax over N_i; argmax takes the lowest index on ties.
-    neighbour_mass = np.where(adjacency, masses[None, :], -np.inf)
-    leaders = np.argmax(neighbour_mass, axis=1)
-    rho0 = encroach_threshold(masses, masses[leaders], settle_tolerance)
+    if known is None:
+        neighbour_mass = np.where(adjacency, masses[None, :], -np.inf)
+        leaders = np.argmax(neighbour_mass, axis=1)
+        busiest = masses[leaders]
+    else:
+        # Row i is robot i's own view; its diagonal is its own believed workload.
+        leaders = np.argmax(np.where(adjacency, known.workloads, -np.inf), axis=1)
+        busiest = known.leader_workloads(leaders)
+    rho0 = encroach_threshold(masses, busiest, settle_tolerance)
     rho = rng.uniform(size=n)
+    leader_positions = _leader_positions(robots, leaders, known)
     if rule == "expected":
-        return expected_targets(robots, centroids, leaders, rho0, encroach_gain)
+        return expected_targets(robots, centroids, leaders, rho0, encroach_gain, leader_positions)
     encroach = (rho <= rho0) & (leaders != np.arange(n))
-    positions = np.where(encroach[:, None], robots[leaders], centroids)
+    positions = np.where(encroach[:, None], leader_positions, centroids)
     return Targets(
         positions=positions,
         gains=np.where(encroach, encroach_gain, 1.0),
@@ -174,6 +206,7 @@ def expected_targets(
     leaders: np.ndarray,
     rho0: np.ndarray,
     encroach_gain: float,
+    leader_positions: np.ndarray | None = None,
 ) -> Targets:
     """The paper's random choice replaced by its mean force, so that the targets stop switching.
 
@@ -190,15 +223,19 @@ def expected_targets(
         leaders: m, the busiest neighbour (i itself when i is the busiest). Shape (n,) int.
         rho0: Encroach thresholds, in [0, 1]. Shape (n,).
         encroach_gain: g, the factor on kp toward p_m.
+        leader_positions: p_m per robot (where each believes its leader is, over a network);
+            None: ``robots[leaders]``. Shape (n, 2) [m].
     """
     own = np.arange(len(robots))
+    if leader_positions is None:
+        leader_positions = robots[leaders]
     # A robot that is its own leader has nobody to move toward (the random rule's
     # ``leaders != i`` guard): all its weight goes to its centroid.
     rho0 = np.where(leaders != own, rho0, 0.0)
     cvt_weight, encroach_weight = 1.0 - rho0, rho0 * encroach_gain
     gains = cvt_weight + encroach_weight
     positions = (
-        cvt_weight[:, None] * centroids + encroach_weight[:, None] * robots[leaders]
+        cvt_weight[:, None] * centroids + encroach_weight[:, None] * leader_positions
     ) / gains[:, None]
     pulled = rho0 > 0.0
     return Targets(

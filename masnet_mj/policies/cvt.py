@@ -11,7 +11,10 @@ from masnet_mj.policies.targets import Targets, cvt_targets
 
 
 class CvtPolicy(Policy):
-    """``policy.algorithm = "cvt"``: the target of robot i is p_i* of eq. 7."""
+    """``policy.algorithm = "cvt"``: the target of robot i is p_i* of eq. 7 (over a
+    ``[network]``, the centroid of the readings that reached it)."""
+
+    reads_network = True
 
     def decide(self, observation: Observation, rng: np.random.Generator) -> Decision:
         centroids = observation.partition.centroids

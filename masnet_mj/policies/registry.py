@@ -36,7 +36,9 @@ def register_policy(name: str, policy: type[Policy]) -> None:
     if known is not None and known is not policy:
         raise PolicyError(f"policy {name!r} is already registered ({known.__qualname__})")
     _POLICIES[name] = policy
-    register_algorithm(name, AlgorithmTraits(policy.uses_graph, policy.needs_plumes))
+    register_algorithm(
+        name, AlgorithmTraits(policy.uses_graph, policy.needs_plumes, policy.reads_network)
+    )
 
 
 def policy_names() -> tuple[str, ...]:

@@ -3,8 +3,9 @@
 The policies sit above the scenario (each is built from one), so the scenario cannot ask a
 policy class about itself without an import cycle. It keeps this table instead, and
 :func:`masnet_mj.policies.register_policy` fills it in as it registers each class, from the
-class's own :attr:`~masnet_mj.policies.Policy.uses_graph` and
-:attr:`~masnet_mj.policies.Policy.needs_plumes`. The package's ``__init__`` imports the
+class's own :attr:`~masnet_mj.policies.Policy.uses_graph`,
+:attr:`~masnet_mj.policies.Policy.needs_plumes` and
+:attr:`~masnet_mj.policies.Policy.reads_network`. The package's ``__init__`` imports the
 policies, so the built-in names are here before any scenario is built.
 
 A name nothing registered yet (``"package.module:ClassName"``, an installed plug-in's name) is
@@ -29,10 +30,14 @@ class AlgorithmTraits(NamedTuple):
             ``policy.ba_edges``); the scenario checks those keys only then.
         needs_plumes: It integrates the analytic plumes of the sources itself, so it cannot
             follow an evolving gas; the scenario asks for ``gas.model = "analytic"``.
+        reads_network: It decides from what reached each robot (the believed partition and
+            :class:`~masnet_mj.network.Knowledge`), so a ``[network]`` other than the perfect
+            one may run it; the scenario rejects that pairing otherwise.
     """
 
     uses_graph: bool = False
     needs_plumes: bool = False
+    reads_network: bool = False
 
 
 #: Registers a name nothing registered yet (with :func:`register_algorithm`), or raises

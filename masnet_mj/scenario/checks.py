@@ -16,13 +16,14 @@ from typing import TYPE_CHECKING, NoReturn
 
 from masnet_mj.exceptions import ScenarioError
 from masnet_mj.gas_stability import stability_number
-from masnet_mj.scenario.algorithms import algorithm_traits
+from masnet_mj.scenario.algorithms import algorithm_names, algorithm_traits
 from masnet_mj.scenario.arena import ROBOT_RADIUS, hull_in_arena, hull_region, in_arena
 from masnet_mj.scenario.values import public_fields
 
 if TYPE_CHECKING:
     from masnet_mj.scenario.config import (
         ControlConfig,
+        NetworkConfig,
         PolicyConfig,
         RobotConfig,
         Scenario,
@@ -255,6 +256,38 @@ def check_faults(s: Scenario) -> None:
                 f"{s.robots.count - 1})",
                 ("robots.count",),
             )
+
+
+def check_network(n: NetworkConfig) -> None:
+    """Eternal links limited by a range need the range."""
+    if n.eternal_in_range and n.robot_range is None:
+        _fail(
+            n,
+            "network.eternal_in_range",
+            "limits the eternal links to network.robot_range, which is not set",
+            ("network.robot_range",),
+        )
+
+
+def check_network_policy(s: Scenario) -> None:
+    """A network that loses, delays or limits anything needs a policy that acts on what reached
+    each robot; any other would silently decide from the truth."""
+    if s.network.perfect or algorithm_traits(s.policy.algorithm).reads_network:
+        return
+    readers = [name for name in algorithm_names() if algorithm_traits(name).reads_network]
+    _fail(
+        s,
+        "policy.algorithm",
+        f"{s.policy.algorithm!r} decides from the true state, so it cannot run over a "
+        f"[network] that loses, delays or limits anything. Available: {', '.join(readers)}",
+        (
+            "network.loss",
+            "network.delay",
+            "network.sensor_range",
+            "network.robot_range",
+            "network.link_loss",
+        ),
+    )
 
 
 def _whole_multiple(ratio: float) -> bool:

@@ -20,6 +20,8 @@ from masnet_mj.scenario.checks import (
     check_control,
     check_faults,
     check_gas,
+    check_network,
+    check_network_policy,
     check_policy,
     check_robots,
     check_scenario,
@@ -246,6 +248,63 @@ class GasConfig:
 
 
 @dataclass(frozen=True)
+class NetworkConfig:
+    """The network between the sensors and the robots and among the robots (docs/network.md).
+
+    Every key's default is a perfect network (nothing lost, nothing late, no range): the run is
+    then the one without a ``[network]`` section, bit for bit (:attr:`perfect`).
+    """
+
+    SECTION: ClassVar[str] = "network"
+
+    loss: float = field(
+        default=0.0,
+        metadata=meta(
+            nonneg=True, unit=True, doc="probability a sensor's reading of a period is lost"
+        ),
+    )
+    delay: float = field(
+        default=0.0,
+        metadata=meta(nonneg=True, doc="[s] latency of readings and of robot-to-robot messages"),
+    )
+    sensor_range: float | None = field(
+        default=None, metadata=meta(positive=True, doc="[m] farthest a sensor reaches; unset: any")
+    )
+    robot_range: float | None = field(
+        default=None,
+        metadata=meta(
+            positive=True, doc="[m] robot-to-robot radius of temporary links; unset: any"
+        ),
+    )
+    eternal_in_range: bool = field(
+        default=False,
+        metadata=meta(doc="eternal links also carry only within robot_range (false: always)"),
+    )
+    link_loss: float = field(
+        default=0.0,
+        metadata=meta(nonneg=True, unit=True, doc="probability a robot-to-robot message is lost"),
+    )
+    seed: int | None = field(
+        default=None, metadata=meta(nonneg=True, doc="seed of the losses; unset: the scenario's")
+    )
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.SECTION)
+        check_network(self)
+
+    @property
+    def perfect(self) -> bool:
+        """Whether nothing is lost, late or out of range: the loop then models no network."""
+        return (
+            self.loss == 0.0
+            and self.delay == 0.0
+            and self.sensor_range is None
+            and self.robot_range is None
+            and self.link_loss == 0.0
+        )
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A whole scenario, validated. ``path`` is where it was read from (for messages)."""
 
@@ -262,6 +321,7 @@ class Scenario:
     policy: PolicyConfig = dataclasses.field(default_factory=PolicyConfig)
     safety: SafetyConfig = dataclasses.field(default_factory=SafetyConfig)
     gas: GasConfig = dataclasses.field(default_factory=GasConfig)
+    network: NetworkConfig = dataclasses.field(default_factory=NetworkConfig)
     faults: tuple[FaultConfig, ...] = dataclasses.field(
         default=(), metadata=meta(empty_ok=True, doc="[[faults]] tables, docs/mission.md")
     )
@@ -273,6 +333,7 @@ class Scenario:
         check_scenario(self)
         check_gas(self)
         check_faults(self)
+        check_network_policy(self)
         check_limits(self)
 
     @property
