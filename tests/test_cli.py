@@ -118,6 +118,14 @@ BAD = [
         "[policy]\nalgorithm = 'voronoi'",
         "bad.toml: policy.algorithm: unknown value 'voronoi'",
     ),
+    (
+        "bad.toml",
+        "[network]\nlos = 0.3",
+        "bad.toml: network.los: unknown key. Available keys: loss, delay, sensor_range, "
+        "robot_range, eternal_in_range, link_loss, seed",
+    ),
+    ("bad.toml", "[network]\nloss = 1.2", "bad.toml: network.loss: must be at most 1, got 1.2"),
+    ("bad.toml", "network = 0.3", "bad.toml: network: must be a table"),
 ]
 
 

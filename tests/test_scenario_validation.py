@@ -266,6 +266,44 @@ BAD = [
         "(dt = 1/control.rate = 0.02 s, h = 0.01 m); lower gas.diffusion or gas.wind, or raise "
         "control.rate",
     ),
+    ({"network.loss": -0.1}, "network.loss", "NetworkConfig", "must be non-negative, got -0.1"),
+    ({"network.loss": 1.5}, "network.loss", "NetworkConfig", "must be at most 1, got 1.5"),
+    ({"network.loss": "0.3"}, "network.loss", "NetworkConfig", "must be a number, got a string"),
+    ({"network.link_loss": 2}, "network.link_loss", "NetworkConfig", "must be at most 1, got 2.0"),
+    ({"network.delay": -1}, "network.delay", "NetworkConfig", "must be non-negative, got -1.0"),
+    ({"network.delay": math.inf}, "network.delay", "NetworkConfig", "must be finite, got inf"),
+    (
+        {"network.robot_range": 0},
+        "network.robot_range",
+        "NetworkConfig",
+        "must be positive, got 0.0",
+    ),
+    (
+        {"network.sensor_range": -0.2},
+        "network.sensor_range",
+        "NetworkConfig",
+        "must be positive, got -0.2",
+    ),
+    ({"network.seed": 1.5}, "network.seed", "NetworkConfig", "must be an integer, got a number"),
+    (
+        {"network.eternal_in_range": 1},
+        "network.eternal_in_range",
+        "NetworkConfig",
+        "must be a boolean, got an integer",
+    ),
+    (
+        {"network.eternal_in_range": True},
+        "network.eternal_in_range",
+        "NetworkConfig",
+        "limits the eternal links to network.robot_range, which is not set",
+    ),
+    (
+        {"network.loss": 0.1, "policy.algorithm": "cvt-exact"},
+        "policy.algorithm",
+        "Scenario",
+        "'cvt-exact' decides from the true state, so it cannot run over a [network] that loses, "
+        "delays or limits anything. Available: cvt, consensus",
+    ),
 ]
 IDS = [f"{key}:{reason[:30]}" for _, key, _, reason in BAD]
 

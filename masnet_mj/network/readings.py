@@ -34,7 +34,7 @@ class _Packet(NamedTuple):
     sent: int  # tick
     mass: np.ndarray  # (n,) sum of the readings that got through
     moment: np.ndarray  # (n, 2) sum of reading * q over them [m]
-    count: np.ndarray  # (n,) int, readings that got through
+    arrived: np.ndarray  # (n,) int, readings that got through
 
 
 class CellBeliefs(NamedTuple):
@@ -178,7 +178,7 @@ class ReadingChannel:
         """
         while self._in_flight and self._in_flight[0].sent + self.delay <= tick:
             packet = self._in_flight.popleft()
-            got = packet.count > 0
+            got = packet.arrived > 0
             self.mass[got] = packet.mass[got]
             self.stamps[got] = packet.sent
             has_mass = got & (packet.mass > 0.0)
