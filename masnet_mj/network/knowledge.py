@@ -14,7 +14,8 @@ import numpy as np
 
 
 class Knowledge(NamedTuple):
-    """Each robot's knowledge of the others this tick. Arrays must not be modified.
+    """Each robot's knowledge of the others this tick. Arrays must not be modified, and hold
+    this tick's knowledge only: the channel updates them in place at the next exchange.
 
     Attributes:
         positions: positions[i, j] is where robot i believes robot j is: the position j's

@@ -70,6 +70,7 @@ class MessageChannel:
         #: Tick of the message each robot holds from each other; -1: none yet. Shape (n, n).
         self.stamps = np.full((n, n), -1, dtype=np.int64)
         self._diagonal = np.arange(n)
+        self._adjacency = np.eye(n, dtype=bool)
         #: Counts over the run: messages sent and lost.
         self.sent = self.lost = 0
         # The last exchange's links, and which direction of each had been heard from.
@@ -98,7 +99,11 @@ class MessageChannel:
             temporary = temporary[self._in_range(robots, temporary)]
             if self.eternal_in_range:
                 eternal = eternal[self._in_range(robots, eternal)]
-        pairs = np.unique(np.concatenate((eternal, temporary)), axis=0)
+        # The union of two sets of pairs i < j, as one integer per pair (a 1-D unique sorts
+        # plain integers, far faster than unique rows).
+        n = self.n
+        keys = np.union1d(eternal[:, 0] * n + eternal[:, 1], temporary[:, 0] * n + temporary[:, 1])
+        pairs = np.column_stack((keys // n, keys % n))
         if links_up is not None:
             pairs = pairs[links_up[pairs[:, 0], pairs[:, 1]]]
         return pairs.reshape(-1, 2), temporary
@@ -147,7 +152,11 @@ class MessageChannel:
         self.positions[own, own] = robots
         self.workloads[own, own] = workloads
         self.stamps[own, own] = tick
-        adjacency = np.eye(self.n, dtype=bool)
+        # The adjacency array is kept between ticks and only last tick's links cleared: O(links)
+        # a tick rather than O(n^2). The policy reads it within the tick only.
+        adjacency = self._adjacency
+        last, _ = self._acted
+        adjacency[last[:, 0], last[:, 1]] = adjacency[last[:, 1], last[:, 0]] = False
         heard = (
             self.stamps[pairs[:, 0], pairs[:, 1]] >= 0,
             self.stamps[pairs[:, 1], pairs[:, 0]] >= 0,

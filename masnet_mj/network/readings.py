@@ -77,6 +77,10 @@ class ReadingChannel:
         rng: np.random.Generator,
     ) -> None:
         self.sensors = np.asarray(sensors, dtype=float)
+        # x and y apart, contiguous: gathering a subset of an (m, 2) array's rows by fancy
+        # indexing is ten times slower than gathering two plain arrays.
+        self._x = np.ascontiguousarray(self.sensors[:, 0])
+        self._y = np.ascontiguousarray(self.sensors[:, 1])
         self.cell_area, self.n = cell_area, n_robots
         self.loss, self.sensor_range, self.delay = loss, sensor_range, delay_ticks
         self.rng = rng
@@ -122,8 +126,9 @@ class ReadingChannel:
         lost = self.lost_sensors(m)
         silent = np.zeros(0, dtype=np.intp)
         if self.sensor_range is not None:
-            offset = self.sensors - robots[assignment]
-            far = np.einsum("ij,ij->i", offset, offset) > self.sensor_range**2
+            dx = self._x - robots[:, 0][assignment]  # two plain gathers (see __init__)
+            dy = self._y - robots[:, 1][assignment]
+            far = dx * dx + dy * dy > self.sensor_range**2
             silent = np.flatnonzero(far)
             if len(silent):
                 lost = lost[~far[lost]]  # a reading never sent is not lost
@@ -147,14 +152,14 @@ class ReadingChannel:
         if 2 * len(missing) > len(assignment):  # most are missing: sum the rest directly
             kept = np.ones(len(assignment), dtype=bool)
             kept[missing] = False
-            return _sums(assignment, readings, self.sensors, np.flatnonzero(kept), n)
+            return _sums(assignment, readings, self._x, self._y, np.flatnonzero(kept), n)
         # The true sums from the partition, which holds them already: mass = M_i / Delta A
         # and first moment = mass * p_i* (0 for a massless cell, whatever its centroid).
         true_mass = partition.masses / self.cell_area
         true_moment = true_mass[:, None] * partition.centroids
         if not len(missing):
             return true_mass, true_moment
-        lost_mass, lost_moment = _sums(assignment, readings, self.sensors, missing, n)
+        lost_mass, lost_moment = _sums(assignment, readings, self._x, self._y, missing, n)
         mass = true_mass - lost_mass
         # All of a cell's gas missing: exactly no mass, not the few ulps the subtraction left.
         cancelled = mass <= _CANCELLED * true_mass
@@ -191,19 +196,33 @@ class ReadingChannel:
 def _sums(
     assignment: np.ndarray,
     readings: np.ndarray,
-    sensors: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
     index: np.ndarray,
     n: int,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Mass and first moment per robot of the readings of the sensors ``index``."""
-    cells = assignment[index]
+    """Mass and first moment per robot of the readings of the sensors ``index``.
+
+    Args:
+        assignment: Each sensor's robot. Shape (m,) int.
+        readings: Shape (m,) [density].
+        x, y: Sensor coordinates. Each shape (m,) [m].
+        index: The sensors summed. Shape (k,) int.
+        n: Number of robots.
+
+    Returns:
+        (mass (n,) [density], first moment (n, 2) [density m]).
+    """
     phi = readings[index]
-    q = sensors[index]
+    # Zero readings add nothing to either sum: only the positive ones are gathered.
+    index = index[phi > 0.0]
+    phi = readings[index]
+    cells = assignment[index]
     mass = np.bincount(cells, weights=phi, minlength=n)
     moment = np.column_stack(
         (
-            np.bincount(cells, weights=phi * q[:, 0], minlength=n),
-            np.bincount(cells, weights=phi * q[:, 1], minlength=n),
+            np.bincount(cells, weights=phi * x[index], minlength=n),
+            np.bincount(cells, weights=phi * y[index], minlength=n),
         )
     )
     return mass, moment
