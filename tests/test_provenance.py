@@ -27,7 +27,7 @@ def test_a_name_that_is_neither_lists_the_available_ones(capsys):
     assert main(["run", "paper-static-lloyd"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("masnet-mj: paper-static-lloyd: neither a file nor a shipped scenario.")
-    assert "Available: neutralize-corner, neutralize-plumes, paper-dynamic-consensus, " in err
+    assert "Available: lossy-consensus, neutralize-corner, neutralize-plumes, " in err
     assert err.count("\n") == 1
 
 
