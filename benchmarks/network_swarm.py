@@ -6,8 +6,13 @@ against the perfect one, per control tick.
 
 Prints ONE JSON object on stdout (progress on stderr): per setting the median and 90th
 percentile of the wall time of one :meth:`~masnet_mj.simulation.Simulation.step` (act, then
-measure and decide the next tick: the whole loop), and each lossy setting's median over the
-perfect one's. The settings run side by side, a few ticks of each in turn, so that the load of
+measure and decide the next tick: the whole loop), the network's own share of it
+(``NetworkModel.observe``), each lossy setting's median over the perfect one's
+(``ratio_to_perfect``) and the perfect tick plus the network's share over the perfect tick
+(``own_cost_ratio``: the cost of the network itself, apart from the different work the policy
+and the safety layer do on the configurations the robots then reach).
+
+The settings run side by side, a few ticks of each in turn, so that the load of
 a shared machine falls on all alike. ``spread`` starts the robots uniformly over the arena (the
 regime of most of a run; the packed corner start is the safety layer's hardest, which the
 network does not touch). The goal: at most 1.5x the perfect network's time per tick.
@@ -23,10 +28,12 @@ import statistics
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # the checkout's package first, whatever is installed
 
+from masnet_mj.network import NetworkModel  # noqa: E402
 from masnet_mj.scenario import load_scenario  # noqa: E402
 from masnet_mj.simulation import Simulation  # noqa: E402
 
@@ -48,6 +55,23 @@ SETTINGS: dict[str, tuple[str, ...]] = {
         "network.sensor_range=0.5",
     ),
 }
+
+
+#: Wall time of each NetworkModel.observe call [ms], read after each step.
+OBSERVED: list[float] = []
+
+
+def _timed_observe() -> None:
+    """Time the network's own share of a tick (both channels), apart from the rest."""
+    observe = NetworkModel.observe
+
+    def timed(self: NetworkModel, *args: Any, **kwargs: Any) -> Any:
+        started = time.perf_counter()
+        result = observe(self, *args, **kwargs)
+        OBSERVED.append((time.perf_counter() - started) * 1e3)
+        return result
+
+    NetworkModel.observe = timed  # type: ignore[method-assign]
 
 
 def log(message: str) -> None:
@@ -73,6 +97,7 @@ def main() -> int:
         "machine": platform.machine(),
         "cpus": os.cpu_count(),
     }
+    _timed_observe()
     sims: dict[str, Simulation] = {}
     for name, items in SETTINGS.items():
         log(f"building {name}")
@@ -83,12 +108,15 @@ def main() -> int:
             sim.step()
         log(f"  {time.perf_counter() - started:.1f} s with {args.warmup} warm-up ticks")
     times: dict[str, list[float]] = {name: [] for name in SETTINGS}
+    network: dict[str, list[float]] = {name: [] for name in SETTINGS}
     while min(len(t) for t in times.values()) < args.ticks:
         for name, sim in sims.items():
             for _ in range(args.block):
+                OBSERVED.clear()
                 started = time.perf_counter()
                 sim.step()
                 times[name].append((time.perf_counter() - started) * 1e3)
+                network[name].append(sum(OBSERVED))
         log(f"  {len(times['perfect'])} ticks each")
     medians = {}
     for name, values in times.items():
@@ -100,9 +128,19 @@ def main() -> int:
                 "median": medians[name],
                 "p90": statistics.quantiles(values, n=10)[-1],
             },
+            # The network's own share of those ticks (NetworkModel.observe; 0: perfect).
+            "network_ms": {"median": statistics.median(network[name][: args.ticks])},
         }
     out["ratio_to_perfect"] = {
         name: medians[name] / medians["perfect"] for name in SETTINGS if name != "perfect"
+    }
+    # The perfect tick plus the network's own share, over the perfect tick: the network's
+    # cost alone, apart from the policy's and the safety layer's different work on what the
+    # robots then do.
+    out["own_cost_ratio"] = {
+        name: 1.0 + out[name]["network_ms"]["median"] / medians["perfect"]  # type: ignore[index]
+        for name in SETTINGS
+        if name != "perfect"
     }
     out["loadavg_end"] = os.getloadavg()
     print(json.dumps(out, indent=2))

@@ -410,6 +410,8 @@ class Simulation:
             # The decision comes with step(targets), which shapes it: no solve for this one.
             reference = Reference(positions, np.zeros_like(positions), False, 0.0)
         else:
+            # The safety layer keeps the robots apart by their measured positions (on-board
+            # ranging), never by what a [network] carried: docs/network.md.
             reference = self.safety.filter(positions, velocities, targets.positions, targets.gains)
         min_pair_distance = self._closest(positions, faults, reference.closest)
         return TickState(
