@@ -28,7 +28,7 @@ BASELINE = "paper-static-cvt"
 FACTORS: dict[str, tuple[str, tuple[str, ...]]] = {
     "network.loss": ("0.0,0.1,0.3,0.5,0.8", ()),
     "network.delay": ("0.0,0.1,0.5,1.0", ()),
-    "network.robot_range": ("0.1,0.2,0.3,0.5", ("network.eternal_in_range=true",)),
+    "network.robot_range": ("0.15,0.3,0.5", ("network.eternal_in_range=true",)),
 }
 LABELS = {
     "paper-static-cvt": "cvt",

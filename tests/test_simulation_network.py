@@ -161,3 +161,13 @@ def test_a_scenario_and_a_seed_give_one_result():
     other = _run("paper-static-consensus", *overrides, "network.seed=5", duration=2.0).summary()
     assert other["network"]["readings_lost"] != net["readings_lost"]
     assert other["positions_final"] != first["positions_final"]
+
+
+def test_the_ages_acted_on_are_the_delay_and_cvt_sends_no_messages():
+    net = _run("paper-static-cvt", "network.delay=0.1", duration=1.0).summary()["network"]
+    # Nothing lost: every robot's cell comes from the readings of exactly 5 ticks ago.
+    assert net["delay_ticks"] == 5
+    assert net["reading_age_mean_s"] == pytest.approx(0.1) == net["reading_age_max_s"]
+    assert net["readings_lost"] == 0 and net["readings_sent"] == 10000 * 51
+    # CVT's robots do not talk to one another: no message, no age of one.
+    assert net["messages_sent"] == 0 and net["message_age_mean_s"] is None
