@@ -1,13 +1,13 @@
 """The network study of docs/network.md (issue 26): how CVT, consensus and settled consensus
 degrade as the network loses, delays and limits what reaches the robots.
 
-    python benchmarks/network_study.py --out out/network            # the study (~30 min)
+    python benchmarks/network_study.py --out out/network            # the study (~1 h, 2 cores)
     python benchmarks/network_study.py --out out/network --table    # the table again, no runs
 
 Three sweeps, one factor each, with the package's own commands: ``masnet-mj sweep
-paper-static-consensus settled-consensus --baseline paper-static-cvt`` over ``network.loss``,
-``network.delay`` and ``network.robot_range`` (with ``network.eternal_in_range = true``: every
-link within the radius), then ``masnet-mj plot`` on each sweep folder (``against_*.png``,
+paper-static-consensus settled-consensus --baseline paper-static-cvt`` over ``network.loss``
+and ``network.delay``, and without the baseline over ``network.robot_range`` (with
+``network.eternal_in_range = true``: every link within the radius), then ``masnet-mj plot`` on each sweep folder (``against_*.png``,
 medians and quartiles against the factor). Sweeps resume: a stopped study picks up where it
 was. Prints the Markdown table of docs/network.md from the sweeps' ``aggregate.csv`` and
 ``paired_aggregate.csv`` (means over seeds with their 95 % bootstrap intervals).
@@ -24,11 +24,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ("paper-static-consensus", "settled-consensus")
 BASELINE = "paper-static-cvt"
-#: Factor -> (grid values, extra --set items).
-FACTORS: dict[str, tuple[str, tuple[str, ...]]] = {
-    "network.loss": ("0.0,0.1,0.3,0.5,0.8", ()),
-    "network.delay": ("0.0,0.1,0.5,1.0", ()),
-    "network.robot_range": ("0.15,0.3,0.5", ("network.eternal_in_range=true",)),
+#: Factor -> (grid values, extra --set items, whether CVT runs too). The perfect network is
+#: the loss sweep's 0; CVT's robots send no messages, so the robot range leaves CVT as it is
+#: (its runs there would be the perfect network's, to rounding: not run again).
+FACTORS: dict[str, tuple[str, tuple[str, ...], bool]] = {
+    "network.loss": ("0.0,0.1,0.3,0.5,0.8", (), True),
+    "network.delay": ("0.1,0.5,1.0", (), True),
+    "network.robot_range": ("0.15,0.3,0.5", ("network.eternal_in_range=true",), False),
 }
 LABELS = {
     "paper-static-cvt": "cvt",
@@ -39,10 +41,12 @@ LABELS = {
 
 def run(out: Path, seeds: str, duration: float, jobs: int) -> None:
     """The three sweeps and their figures."""
-    for key, (values, sets) in FACTORS.items():
+    for key, (values, sets, with_cvt) in FACTORS.items():
         folder = out / key.split(".")[1]
-        command = [sys.executable, "-m", "masnet_mj", "sweep", *SCENARIOS, "--baseline"]
-        command += [BASELINE, "--seeds", seeds, "--grid", f"{key}={values}"]
+        command = [sys.executable, "-m", "masnet_mj", "sweep", *SCENARIOS]
+        if with_cvt:
+            command += ["--baseline", BASELINE]
+        command += ["--seeds", seeds, "--grid", f"{key}={values}"]
         command += ["--duration", str(duration), "--jobs", str(jobs), "--out", str(folder)]
         for item in sets:
             command += ["--set", item]
@@ -84,11 +88,12 @@ def table(out: Path) -> str:
     for key in FACTORS:
         folder = out / key.split(".")[1]
         aggregate = _read(folder / "aggregate.csv")
-        paired = _read(folder / "paired_aggregate.csv")
+        with_cvt = FACTORS[key][2]
+        paired = _read(folder / "paired_aggregate.csv") if with_cvt else []
         runs = _read(folder / "runs.csv")
         values = list(dict.fromkeys(row[key] for row in aggregate))
         for value in values:
-            for scenario in (BASELINE, *SCENARIOS):
+            for scenario in (BASELINE, *SCENARIOS) if with_cvt else SCENARIOS:
                 point = {"scenario": scenario, key: value}
                 contacts = [
                     int(float(r["robot_contacts"]))

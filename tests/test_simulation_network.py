@@ -97,6 +97,8 @@ def test_a_lossy_network_loses_its_share_and_the_metrics_stay_true():
     ratio = believed.sum() / np.sum(lossy.summary()["workloads_final"])
     assert 0.65 < ratio < 0.75
     assert kept.states[-1].extra["workload_belief_error"] > 0.2
+    # metrics.csv's per-tick losses add up to the summary's.
+    assert sum(s.extra["readings_lost"] for s in kept.states) == net["readings_lost"]
 
 
 def test_with_a_delay_robots_drive_toward_stale_positions():

@@ -90,6 +90,7 @@ class NetworkModel:
         self.believed_workloads = np.zeros(n)
         # Ages of the information acted on [ticks]: sums, counts and largest, per channel.
         self._ages = {"reading": [0, 0, 0], "message": [0, 0, 0]}
+        self._before = (0, 0)  # the run's lost readings and messages before the last tick
 
     def observe(
         self,
@@ -115,6 +116,7 @@ class NetworkModel:
             workload M_i and centroid), and the knowledge of the neighbours (None when the
             robots do not message one another).
         """
+        self._before = (self.readings.lost, 0 if self.messages is None else self.messages.lost)
         self.readings.send(tick, robots, partition, readings)
         cells = self.readings.receive(tick, robots)
         workloads = cells.masses * self.cell_area
@@ -135,12 +137,19 @@ class NetworkModel:
             tally[2] = max(tally[2], int(ages.max()))
 
     def extra(self, true_masses: np.ndarray) -> dict[str, float]:
-        """This tick's columns beside the true ones: H2 of the believed workloads, and their
-        mean relative error (mean |believed - true| over mean true; 0 with no gas)."""
+        """This tick's columns beside the true ones: H2 of the believed workloads, their mean
+        relative error (mean |believed - true| over mean true; 0 with no gas), and the readings
+        and messages lost this tick."""
         believed = self.believed_workloads
         scale = float(np.mean(true_masses))
         error = float(np.mean(np.abs(believed - true_masses))) / scale if scale > 0 else 0.0
-        return {"h2_believed": workload_imbalance(believed), "workload_belief_error": error}
+        messages = 0 if self.messages is None else self.messages.lost
+        return {
+            "h2_believed": workload_imbalance(believed),
+            "workload_belief_error": error,
+            "readings_lost": float(self.readings.lost - self._before[0]),
+            "messages_lost": float(messages - self._before[1]),
+        }
 
     def summary(self) -> dict[str, Any]:
         """The ``network`` object of ``summary.json``: the counts and the ages [s]."""
