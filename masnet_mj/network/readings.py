@@ -124,7 +124,7 @@ class ReadingChannel:
         """
         assignment, m = partition.assignment, len(partition.assignment)
         lost = self.lost_sensors(m)
-        silent = np.zeros(0, dtype=np.intp)
+        silent = missing = np.zeros(0, dtype=np.intp)
         if self.sensor_range is not None:
             dx = self._x - robots[:, 0][assignment]  # two plain gathers (see __init__)
             dy = self._y - robots[:, 1][assignment]
@@ -132,6 +132,9 @@ class ReadingChannel:
             silent = np.flatnonzero(far)
             if len(silent):
                 lost = lost[~far[lost]]  # a reading never sent is not lost
+                # The silent and the lost, sorted, by a mask: union1d sorts (or hashes) them.
+                far[lost] = True
+                missing = np.flatnonzero(far)
         sent_count = np.bincount(assignment, minlength=self.n)
         if len(silent):
             sent_count -= np.bincount(assignment[silent], minlength=self.n)
@@ -139,7 +142,8 @@ class ReadingChannel:
         self.sent += m - len(silent)
         self.lost += len(lost)
         self.unreported += len(silent)
-        missing = np.union1d(lost, silent) if len(silent) else lost
+        if not len(silent):
+            missing = lost
         mass, moment = self._received_sums(partition, readings, missing)
         packet = _Packet(tick, mass, moment, sent_count - lost_count)
         self._in_flight.append(packet)
