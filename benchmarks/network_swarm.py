@@ -3,14 +3,14 @@ against the perfect one, per control tick.
 
     python benchmarks/network_swarm.py                  # 30 ticks per setting, spread start
     python benchmarks/network_swarm.py --ticks 10 --start packed
+    python benchmarks/network_swarm.py --scenario scenarios/paper-static-consensus.toml --ticks 200
 
 Prints ONE JSON object on stdout (progress on stderr): per setting the median and 90th
 percentile of the wall time of one :meth:`~masnet_mj.simulation.Simulation.step` (act, then
 measure and decide the next tick: the whole loop), the network's own share of it
-(``NetworkModel.observe``), each lossy setting's median over the perfect one's
-(``ratio_to_perfect``) and the perfect tick plus the network's share over the perfect tick
-(``own_cost_ratio``: the cost of the network itself, apart from the different work the policy
-and the safety layer do on the configurations the robots then reach).
+(``NetworkModel.observe``: both channels, and the tick's Voronoi links, which the consensus
+policy then reads instead of building its own diagram) and each lossy setting's median over
+the perfect one's (``ratio_to_perfect``, the goal's figure).
 
 The settings run side by side, a few ticks of each in turn, so that the load of
 a shared machine falls on all alike. ``spread`` starts the robots uniformly over the arena (the
@@ -84,13 +84,15 @@ def main() -> int:
     parser.add_argument("--warmup", type=int, default=3)
     parser.add_argument("--block", type=int, default=5, help="ticks of a setting in a row")
     parser.add_argument("--start", choices=("spread", "packed"), default="spread")
+    parser.add_argument("--scenario", type=Path, default=SCENARIO, help="another scenario file")
     args = parser.parse_args()
+    scenario = args.scenario
     base: list[str] = []
     if args.start == "spread":
-        size = load_scenario(SCENARIO).arena_size
+        size = load_scenario(scenario).arena_size
         base = [f"robots.start_box=[[0, 0], [{size}, {size}]]"]
     out: dict[str, object] = {
-        "scenario": SCENARIO.name,
+        "scenario": scenario.name,
         "start": args.start,
         "loadavg_start": os.getloadavg(),
         "python": platform.python_version(),
@@ -102,7 +104,7 @@ def main() -> int:
     for name, items in SETTINGS.items():
         log(f"building {name}")
         started = time.perf_counter()
-        sims[name] = sim = Simulation(load_scenario(SCENARIO, [*base, *items]))
+        sims[name] = sim = Simulation(load_scenario(scenario, [*base, *items]))
         sim.reset()
         for _ in range(args.warmup):
             sim.step()
@@ -134,14 +136,7 @@ def main() -> int:
     out["ratio_to_perfect"] = {
         name: medians[name] / medians["perfect"] for name in SETTINGS if name != "perfect"
     }
-    # The perfect tick plus the network's own share, over the perfect tick: the network's
-    # cost alone, apart from the policy's and the safety layer's different work on what the
-    # robots then do.
-    out["own_cost_ratio"] = {
-        name: 1.0 + out[name]["network_ms"]["median"] / medians["perfect"]  # type: ignore[index]
-        for name in SETTINGS
-        if name != "perfect"
-    }
+
     out["loadavg_end"] = os.getloadavg()
     print(json.dumps(out, indent=2))
     return 0

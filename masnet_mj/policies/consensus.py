@@ -32,7 +32,7 @@ from masnet_mj.policies.hold import TargetHold
 from masnet_mj.policies.smoothing import TargetSmoother
 from masnet_mj.policies.targets import MODE_CVT, MODE_ENCROACH, Targets
 from masnet_mj.schedule import tick_of
-from masnet_mj.voronoi import VoronoiDiagram
+from masnet_mj.voronoi import LazyCells, VoronoiDiagram
 
 if TYPE_CHECKING:
     from masnet_mj.scenario import Scenario
@@ -71,11 +71,16 @@ class ConsensusPolicy(Policy):
         positions = observation.positions
         # One diagram for the links and, built only if an observer reads them, the cells; its
         # ridges are the tracker's of this tick when the run's memo is passed on.
-        diagram = VoronoiDiagram(positions, self.arena_size, memo=observation.ridges)
         known = observation.knowledge
-        # Over a network the links are those that carried news (within range, up, heard);
-        # without one, every Voronoi neighbour and eternal link, as the paper has them.
-        temporary_links = diagram.neighbours if known is None else known.temporary_links
+        cells: LazyCells | None = None
+        if known is None:
+            diagram = VoronoiDiagram(positions, self.arena_size, memo=observation.ridges)
+            temporary_links, cells = diagram.neighbours, diagram.lazy_cells()
+        else:
+            # Over a network the links are those that carried news (within range, up, heard),
+            # read off the network's own diagram of this tick; the observers' cells are then
+            # the loop's, built only if one reads them: no second diagram per tick.
+            temporary_links = known.temporary_links
         centroids = observation.partition.centroids
         tick, self._tick = self._tick, self._tick + 1
         if self._last is None or tick % self.ticks_per_decision == 0:
@@ -101,7 +106,7 @@ class ConsensusPolicy(Policy):
             rng.uniform(size=self.n)  # the tick's draws, unused: the stream stays the same
             targets = _keep_choice(self._last, positions, centroids, known)
         targets = self.hold.hold(self.smoother.smooth(targets), positions)
-        return Decision(targets, temporary_links=temporary_links, cells=diagram.lazy_cells())
+        return Decision(targets, temporary_links=temporary_links, cells=cells)
 
 
 def _keep_choice(
