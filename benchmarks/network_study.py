@@ -10,7 +10,8 @@ and ``network.delay``, and without the baseline over ``network.robot_range`` (wi
 ``network.eternal_in_range = true``: every link within the radius), then ``masnet-mj plot``
 on each sweep folder (``against_*.png``, medians and quartiles against the factor). Sweeps
 resume: a stopped study picks up where it was. Prints the Markdown table of docs/network.md
-from the sweeps' ``aggregate.csv`` and ``paired_aggregate.csv`` (means over seeds with their 95 % bootstrap intervals).
+from the sweeps' ``aggregate.csv`` and ``paired_aggregate.csv`` (means over seeds with their
+95 % bootstrap intervals).
 """
 
 from __future__ import annotations
