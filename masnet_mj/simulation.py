@@ -389,7 +389,7 @@ class Simulation:
         observation = Observation(
             positions, velocities, part, sources, readings, links_up, ridges=episode.ridges
         )
-        network = episode.network
+        network, believed = episode.network, None
         if network is not None:
             # The policy decides from what reached each robot; the metrics stay on the truth.
             believed, knowledge = network.observe(
@@ -442,6 +442,7 @@ class Simulation:
             extra=extra,
             working=None if episode.faults is None else episode.faults.working.copy(),
             ridges=episode.ridges,
+            believed=believed,
         )
 
     def _sense(

@@ -102,6 +102,9 @@ class TickState:
         ridges: The run's memo of the robots' Voronoi ridges
             (:class:`~masnet_mj.voronoi_ridges.RidgeMemo`), shared by the tick's readers of
             the same positions; None: none.
+        believed: Over a ``[network]`` that is not perfect, the partition the robots acted on:
+            each one's believed workload M_i and centroid (from the readings that reached it);
+            None without one (``partition`` is always the true one).
     """
 
     tick: int
@@ -128,6 +131,7 @@ class TickState:
     #: Which robots work (a ``robot_fails`` fault stops one), or None when all do. Shape (n,).
     working: np.ndarray | None = None
     ridges: RidgeMemo | None = None
+    believed: Partition | None = None
 
     @cached_property
     def cells(self) -> list[np.ndarray] | None:

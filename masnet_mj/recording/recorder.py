@@ -91,6 +91,7 @@ class Recorder:
         self._trail_logged: np.ndarray | None = None
         self._cells_positions: np.ndarray | None = None
         self._working: np.ndarray | None = None
+        self._lost = [0, 0]
         self._buffer = ColumnBuffer()
         self._at = (0, 0.0)  # the (tick, time) of the frame being logged
         self._assignment_logged: np.ndarray | None = None
@@ -111,6 +112,9 @@ class Recorder:
             self._modes = np.where(state.working, self._modes, MODE_FAILED)
             self._log_fleet_changes(state)
         self._extend_trails(state.positions)
+        # Over a [network]: what was lost since the last frame (messages, readings).
+        self._lost[0] += int(state.extra.get("messages_lost", 0))
+        self._lost[1] += int(state.extra.get("readings_lost", 0))
         # Logging slot of this tick; the epsilon absorbs rounding of tick * hz / rate.
         slot = math.floor(state.tick * self.hz / self.rate + 1e-9)
         if slot <= self._last_slot and not state.final:
@@ -138,6 +142,8 @@ class Recorder:
         self._add_segments("arena/target_segments", positions, targets)
         self.log_cells(state)
         self.log_links(positions, state.temporary_links)
+        if state.believed is not None:
+            self.log_beliefs(state)
         if self.frames is not None:
             self._set_time()
             self.rec.log("camera/top_down", rr.Image(self.frames()).compress(jpeg_quality=85))
@@ -200,6 +206,26 @@ class Recorder:
             "arena/field",
             rr.Image(image.reshape(FIELD_PIXELS, FIELD_PIXELS, 3), draw_order=Z_FIELD),
         )
+
+    def log_beliefs(self, state: TickState) -> None:
+        """Over a [network]: each robot's believed centroid beside its true one, the error
+        between them, and a line in ``events`` for the messages and readings lost since the
+        last frame."""
+        assert state.believed is not None
+        believed, true = state.believed.centroids, state.partition.centroids
+        self._add("arena/believed_centroids", Component.POSITIONS, believed)
+        self._add_segments("arena/belief_errors", true, believed)
+        messages, readings = self._lost
+        self._lost = [0, 0]
+        if messages or readings:
+            self._set_time()
+            self.rec.log(
+                "events",
+                rr.TextLog(
+                    f"t = {state.time:g} s: {messages} robot messages and {readings} readings "
+                    f"lost since the last frame"
+                ),
+            )
 
     def _log_fleet_changes(self, state: TickState) -> None:
         """A line in ``events`` when robots fail or join (a fault event), at its time."""

@@ -125,8 +125,26 @@ STYLES: dict[str, tuple[Any, dict[str, Any]]] = {
 }
 
 
+#: Over a [network] that is not perfect (docs/network.md): each robot's believed centroid, in
+#: its colour as its true one, hollow-looking (smaller), and the error from true to believed.
+NETWORK_STYLES: dict[str, tuple[Any, dict[str, Any]]] = {
+    "arena/believed_centroids": (
+        rr.Points2D,
+        dict(radii=s.RADIUS_CENTROIDS / 2, colors=PerRun.ROBOT_COLORS, draw_order=s.Z_MARKS),
+    ),
+    "arena/belief_errors": (
+        rr.LineStrips2D,
+        dict(
+            radii=s.RADIUS_TARGET_SEGMENTS,
+            colors=[s.BELIEF_ERROR_COLOR],
+            draw_order=s.Z_SEGMENTS,
+        ),
+    ),
+}
+
+
 def _styles(info: RunInfo) -> dict[str, list[rr.AsComponents]]:
-    """:data:`STYLES` with the run's values filled in."""
+    """:data:`STYLES` (and :data:`NETWORK_STYLES` over a network) with the run's values."""
     names = [robot_name(i) for i in range(info.n_robots)]
     n_sources = len(info.scenario.sources.positions)
     values = {
@@ -136,13 +154,14 @@ def _styles(info: RunInfo) -> dict[str, list[rr.AsComponents]]:
         PerRun.SOURCE_NAMES: [source_name(j) for j in range(n_sources)],
         PerRun.SOURCE_COLORS: [s.SOURCE_COLOR] * n_sources,
     }
+    styles = STYLES if info.scenario.network.perfect else STYLES | NETWORK_STYLES
     return {
         path: [
             archetype.from_fields(
                 **{k: values[v] if isinstance(v, PerRun) else v for k, v in fields.items()}
             )
         ]
-        for path, (archetype, fields) in STYLES.items()
+        for path, (archetype, fields) in styles.items()
     }
 
 

@@ -19,6 +19,8 @@ BOUNDARY_COLOR = (230, 230, 230)
 # end (a saturated red on dark purple did not).
 SOURCE_COLOR = (255, 110, 110)
 TARGET_COLOR = (255, 255, 255)
+#: Over a [network]: the segment from a cell's true centroid to the one its robot believes.
+BELIEF_ERROR_COLOR = (230, 60, 60)
 # Links are a layer to turn on (hidden in the default arena view); faint where shown, so the
 # robots and cells stay in front. RGBA.
 ETERNAL_LINK_COLOR = (240, 240, 240, 110)
