@@ -25,7 +25,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ("paper-static-consensus", "settled-consensus")
 BASELINE = "paper-static-cvt"
-#: Factor -> (grid values, extra --set items, whether CVT runs too). The perfect network is
+#: Factor -> (grid values, further one-valued --grid items, whether CVT runs too; a --grid
+#: rather than a --set since a sweep checks its --set items on the scenario alone, where
+#: ``network.eternal_in_range`` has no range to limit yet). The perfect network is
 #: the loss sweep's 0; CVT's robots send no messages, so the robot range leaves CVT as it is
 #: (its runs there would be the perfect network's, to rounding: not run again).
 FACTORS: dict[str, tuple[str, tuple[str, ...], bool]] = {
@@ -50,7 +52,7 @@ def run(out: Path, seeds: str, duration: float, jobs: int) -> None:
         command += ["--seeds", seeds, "--grid", f"{key}={values}"]
         command += ["--duration", str(duration), "--jobs", str(jobs), "--out", str(folder)]
         for item in sets:
-            command += ["--set", item]
+            command += ["--grid", item]
         print(" ".join(command[2:]), file=sys.stderr)
         subprocess.run(command, check=False, cwd=ROOT)
         plot = [sys.executable, "-m", "masnet_mj", "plot", str(folder), "--out"]

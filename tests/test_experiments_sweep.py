@@ -168,7 +168,7 @@ def test_sigterm_stops_the_sweep_and_records_every_run(tmp_path: Path):
         (["--jobs", "0"], "masnet-mj: --jobs: must be at least 1, got 0\n"),
         (
             ["--grid", "robot.count=1,2"],
-            "masnet-mj: --grid robot.count: unknown section. Available: arena, field, sensors, sources, robots, control, policy, safety, gas\n",
+            "masnet-mj: --grid robot.count: unknown section. Available: arena, field, sensors, sources, robots, control, policy, safety, gas, network\n",
         ),
         (
             ["--grid", "robots.cnt=1,2"],
