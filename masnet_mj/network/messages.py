@@ -1,5 +1,5 @@
 """Robot to robot: each period every robot tells its linked neighbours where it is and what it
-believes its workload is (and its Algorithm 2 decision, which no neighbour reads).
+believes its workload is (Algorithm 2 reads no neighbour's decision, so none is carried).
 
 The links of a period are the paper's (section 3): the eternal links, held during the task
 (or, with ``network.eternal_in_range``, only while the pair is within ``network.robot_range``),
