@@ -38,9 +38,7 @@ def register_policy(name: str, policy: type[Policy]) -> None:
     _POLICIES[name] = policy
     register_algorithm(
         name,
-        AlgorithmTraits(
-            policy.uses_graph, policy.needs_plumes, policy.reads, policy.reads_network
-        ),
+        AlgorithmTraits(policy.uses_graph, policy.needs_plumes, policy.reads, policy.reads_network),
     )
 
 
