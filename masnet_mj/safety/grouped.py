@@ -90,14 +90,8 @@ class GroupedSolver(SafetySolver):
         """See :meth:`SafetySolver.solve`; the robots of a group that failed are held (the
         module docstring has the loop). ``solved_qp``: at least one group QP ran."""
         solves = self.group_solves
-        positions, targets, removed, coasting, coast = (
-            problem.positions,
-            problem.targets,
-            problem.removed,
-            problem.coasting,
-            problem.coast,
-        )
-        alpha = self.tuning.approach_fraction(problem.gains)
+        positions, targets, gains, removed, coasting, coast = problem
+        alpha = self.tuning.approach_fraction(gains)
         separable, n = self.separable, len(positions)
         step, trusted = separable.steps(positions, targets, alpha)
         step, fixed = self.coasting_steps(positions, step, coasting, coast)

@@ -91,14 +91,8 @@ class SplitSolver(SafetySolver):
         ``solved_qp``: a round of planar QPs or a joint QP ran."""
         grouped = self.grouped
         solves = (grouped.group_solves, self.rounds)
-        positions, targets, removed, coasting, coast = (
-            problem.positions,
-            problem.targets,
-            problem.removed,
-            problem.coasting,
-            problem.coast,
-        )
-        alpha = grouped.tuning.approach_fraction(problem.gains)
+        positions, targets, gains, removed, coasting, coast = problem
+        alpha = grouped.tuning.approach_fraction(gains)
         grouped, separable, n = self.grouped, self.separable, len(positions)
         step, trusted = separable.steps(positions, targets, alpha)
         step, fixed = grouped.coasting_steps(positions, step, coasting, coast)
