@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
+from rrd_helpers import rrd_verify
 
 from masnet_mj.output import STAGING
 from masnet_mj.output.run_folder import RESULT_FILES
@@ -53,12 +54,7 @@ def test_a_stop_signal_writes_the_results_so_far(tmp_path, signum, status):
     rows = (out / "metrics.csv").read_text().count("\n") - 1
     assert rows == round(summary["sim_time_s"] * 50) + 1
     assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)
-    verify = subprocess.run(
-        [sys.executable, "-m", "rerun_cli", "rrd", "verify", str(rrd)],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    verify = rrd_verify(rrd)
     assert verify.returncode == 0, verify.stderr
 
 
@@ -155,10 +151,5 @@ def test_a_signal_while_the_files_are_closed_waits_for_them(
     assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
     assert sorted(p.name for p in out.iterdir()) == sorted(RESULT_FILES)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "run.rrd"]  # no .partial
-    verify = subprocess.run(
-        [sys.executable, "-m", "rerun_cli", "rrd", "verify", str(rrd)],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    verify = rrd_verify(rrd)
     assert verify.returncode == 0, verify.stderr
